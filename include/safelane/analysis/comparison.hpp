@@ -1,0 +1,95 @@
+#pragma once
+// A human lane change re-planned by the toolkit and tracked in closed loop
+// (docs/lane-change-analysis.md):
+//  1. the planner (cubic path of the paper's eq. 2 tuned with NLopt, planning/lane_change_planner.hpp)
+//     starts from the human's smoothed state at the detected start (position, speed, heading),
+//     plans to the human's lateral offset at the detected end, at constant speed, starting now
+//     (no start delay: the human had already chosen the moment), with the leader the data
+//     records (gap, estimated speed) as a constant-velocity predicted obstacle in the source lane;
+//     when the planner rejects that gap, the change is re-planned without the leader and
+//     flagged (the comfort comparison still exists; the rejection is counted);
+//  2. the plan is tracked by the toolkit's nonlinear MPC (control/mpc.hpp, the closed loop's
+//     settings, sim/mpc_controller.hpp) on the SUNDIALS CVODE-integrated dynamic bicycle of the
+//     BMW 320i (sim/ego_plant.hpp) at 10 Hz, from the human's start state, for the planned
+//     duration plus tail_s; the tracking error is the lateral and heading deviation of the
+//     simulated vehicle from the planned path at the vehicle's own x (a path error, not a
+//     time-delay error).
+// The frame of each comparison is local: a two-lane road whose lane centres are the human's
+// start and end lateral positions (lane width = |offset|), so the planner's "target lane
+// centre" is exactly the human's end.
+#include <string>
+#include <vector>
+
+#include "safelane/analysis/lane_change_detection.hpp"
+#include "safelane/control/mpc.hpp"
+#include "safelane/dynamics/vehicle_parameters.hpp"
+#include "safelane/planning/lane_change_planner.hpp"
+#include "safelane/sim/ego_plant.hpp"
+
+namespace safelane {
+
+struct ComparisonOptions {
+  /// The planner: its defaults, except that the change starts now (max_start_delay_s = 0).
+  LaneChangePlannerParameters planner = DefaultComparisonPlanner();
+  /// The MPC: the closed loop's settings (iteration limit, no CPU-time limit); road bounds are
+  /// set from the local two-lane road plus road_margin_m on either side.
+  MpcSettings mpc;
+  EgoPlantOptions plant;
+  VehicleParameters vehicle = VehicleParameters::Bmw320i();
+  double road_margin_m = 1.0;        ///< lateral room beyond the two lane centres' lanes (project choice)
+  double tail_s = 1.0;               ///< closed loop runs to the planned end + this
+  double comfort_sample_step_s = 0.01;  ///< sampling of the planned path's y_tt, y_ttt
+  double leader_length_m = 4.508;    ///< the leader's length when the data has none (BMW 320i as a typical car)
+  bool closed_loop = true;           ///< false: plan only (no MPC)
+  void Validate(const std::string& prefix = "comparison") const;
+  static LaneChangePlannerParameters DefaultComparisonPlanner();
+  ComparisonOptions();
+};
+
+struct ComfortFigures {
+  double duration_s = 0.0;
+  double distance_m = 0.0;
+  double peak_lat_acc_mps2 = 0.0, rms_lat_acc_mps2 = 0.0;
+  double peak_lat_jerk_mps3 = 0.0, rms_lat_jerk_mps3 = 0.0;
+};
+
+struct TrackingError {
+  double lateral_rms_m = 0.0, lateral_max_m = 0.0;
+  double heading_rms_rad = 0.0, heading_max_rad = 0.0;
+  int steps = 0;
+  int mpc_not_solved = 0;     ///< steps whose solve did not reach Solved/SolvedAcceptable
+  int mpc_fallbacks = 0;      ///< steps that applied a fallback
+  bool plant_ok = true;       ///< CVODE never failed
+  double peak_lat_acc_mps2 = 0.0;  ///< of the simulated vehicle (road frame, differences of dY/dt)
+  double mean_solve_ms = 0.0;
+};
+
+/// One sample of the overlay figures (local frame: x from the human's start).
+struct ComparisonSample {
+  double t_s, x_m, y_m;
+};
+
+struct PlannedComparison {
+  bool planned = false;            ///< a plan exists (with the leader, or without after a rejection)
+  bool leader_constrained = false; ///< the data had a leader ahead and it was given to the planner
+  bool gap_rejected_with_leader = false;  ///< the planner rejected the change with the leader
+  std::string status;              ///< planner status of the plan used
+  std::string message;
+  ComfortFigures human;
+  ComfortFigures plan;
+  bool tracked = false;
+  TrackingError tracking;
+  std::vector<ComparisonSample> human_path, planned_path, simulated_path;  ///< for plots
+};
+
+/// Plans (and tracks) the change `h` of `track`. Never throws for planner or solver outcomes
+/// (statuses); throws InvalidParameter on invalid options.
+PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h,
+                                 const ComparisonOptions& options = {});
+
+/// The comfort figures of an accepted plan over [start, end] of its cubic (analytic y_tt and
+/// y_ttt of the reference, sampled every `step_s`; the steps of y_tt at the two ends of the
+/// cubic are not jerk samples: the analytic jerk inside the cubic is reported).
+ComfortFigures PlanComfort(const LaneChangePlan& plan, double step_s);
+
+}  // namespace safelane

@@ -1,0 +1,199 @@
+#include "safelane/analysis/comparison.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "safelane/control/reference.hpp"
+#include "safelane/core/error.hpp"
+#include "safelane/core/highway.hpp"
+#include "safelane/sim/mpc_controller.hpp"
+
+namespace safelane {
+
+LaneChangePlannerParameters ComparisonOptions::DefaultComparisonPlanner() {
+  LaneChangePlannerParameters p;
+  p.max_start_delay_s = 0.0;  // the human chose the moment: start now or not at all
+  return p;
+}
+
+ComparisonOptions::ComparisonOptions() : mpc(ClosedLoopMpcSettings()) {}
+
+void ComparisonOptions::Validate(const std::string& prefix) const {
+  planner.Validate(prefix + ".planner");
+  mpc.Validate(prefix + ".mpc");
+  plant.Validate(prefix + ".plant");
+  vehicle.Validate(prefix + ".vehicle");
+  detail::RequireNonNegative(road_margin_m, prefix + ".road_margin_m");
+  detail::RequireNonNegative(tail_s, prefix + ".tail_s");
+  detail::RequirePositive(comfort_sample_step_s, prefix + ".comfort_sample_step_s");
+  detail::RequirePositive(leader_length_m, prefix + ".leader_length_m");
+}
+
+ComfortFigures PlanComfort(const LaneChangePlan& plan, double step_s) {
+  ComfortFigures c;
+  if (!plan.reference) return c;
+  const LaneChangeReference& ref = *plan.reference;
+  c.duration_s = plan.duration_s;
+  c.distance_m = plan.length_m;
+  const double t0 = plan.start_time_s, t1 = plan.end_time_s;
+  const int steps = std::max(1, static_cast<int>(std::ceil((t1 - t0) / step_s)));
+  double sa = 0.0, sj = 0.0;
+  for (int i = 0; i <= steps; ++i) {
+    // Just inside the ends, so the samples are on the cubic (y_tt steps at both ends).
+    const double f = std::clamp(static_cast<double>(i) / steps, 1e-9, 1.0 - 1e-9);
+    const ReferencePoint p = ref.Sample(t0 + f * (t1 - t0));
+    c.peak_lat_acc_mps2 = std::max(c.peak_lat_acc_mps2, std::abs(p.lateral_accel_mps2));
+    c.peak_lat_jerk_mps3 = std::max(c.peak_lat_jerk_mps3, std::abs(p.lateral_jerk_mps3));
+    sa += p.lateral_accel_mps2 * p.lateral_accel_mps2;
+    sj += p.lateral_jerk_mps3 * p.lateral_jerk_mps3;
+  }
+  c.rms_lat_acc_mps2 = std::sqrt(sa / (steps + 1));
+  c.rms_lat_jerk_mps3 = std::sqrt(sj / (steps + 1));
+  return c;
+}
+
+namespace {
+
+VehicleTrack ConstantVelocityTrack(int id, const VehicleGeometry& g, double t0, double x0, double y0, double v,
+                                   double horizon_s) {
+  VehicleTrack tr;
+  tr.id = id;
+  tr.geometry = g;
+  std::vector<TrajectoryPoint> pts;
+  const int n = std::max(2, static_cast<int>(std::ceil(horizon_s / 0.1)) + 1);
+  for (int k = 0; k < n; ++k) {
+    TrajectoryPoint p;
+    p.t_s = t0 + 0.1 * k;
+    p.x_m = x0 + v * 0.1 * k;
+    p.y_m = y0;
+    p.speed_mps = v;
+    pts.push_back(p);
+  }
+  tr.trajectory = Trajectory(std::move(pts));
+  return tr;
+}
+
+}  // namespace
+
+PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const ComparisonOptions& options) {
+  options.Validate();
+  PlannedComparison out;
+  out.human.duration_s = h.duration_s;
+  out.human.distance_m = h.distance_m;
+  out.human.peak_lat_acc_mps2 = h.peak_lat_acc_mps2;
+  out.human.rms_lat_acc_mps2 = h.rms_lat_acc_mps2;
+  out.human.peak_lat_jerk_mps3 = h.peak_lat_jerk_mps3;
+  out.human.rms_lat_jerk_mps3 = h.rms_lat_jerk_mps3;
+
+  // Local frame: x from the human's start (vehicle centre = front centre - L/2), y as recorded.
+  const double half_len = 0.5 * track.geometry.length_m;
+  const double x_origin = h.start_x_m;
+  for (std::size_t i = h.start_index; i <= h.end_index && i < track.size(); ++i)
+    out.human_path.push_back({track.dt_s * static_cast<double>(i - h.start_index), track.x_m[i] - x_origin, track.y_m[i]});
+
+  const double offset = h.end_y_m - h.start_y_m;
+  HighwayParameters hp;
+  hp.lane_count = 2;
+  hp.lane_width_m = std::abs(offset);
+  const int source = offset > 0 ? 1 : 2, target = offset > 0 ? 2 : 1;
+  hp.first_lane_center_y_m = offset > 0 ? h.start_y_m : h.end_y_m;
+  hp.reference_y_m = hp.first_lane_center_y_m;
+  const Highway road(hp);
+
+  LaneChangeRequest req;
+  req.ego.t_s = 0.0;
+  req.ego.x_m = -half_len;  // centre; the front is at the local origin
+  req.ego.y_m = h.start_y_m;
+  req.ego.heading_rad = std::clamp(h.start_heading_rad, -1.0, 1.0);
+  req.ego.speed_mps = h.start_speed_mps;
+  req.ego_geometry = options.vehicle.geometry;
+  req.source_lane = source;
+  req.target_lane = target;
+  req.planned_accel_mps2 = 0.0;
+
+  std::vector<VehicleTrack> obstacles;
+  const double horizon = options.planner.max_start_delay_s + options.planner.max_duration_s + options.tail_s + 5.0;
+  if (std::isfinite(h.leader_gap_m) && std::isfinite(h.leader_speed_mps)) {
+    VehicleGeometry lg;
+    lg.length_m = options.leader_length_m;
+    // Leader's centre: ego front + front-to-front gap - half the leader's length.
+    obstacles.push_back(ConstantVelocityTrack(1, lg, 0.0, h.leader_gap_m - 0.5 * lg.length_m, h.start_y_m,
+                                              std::max(0.0, h.leader_speed_mps), horizon));
+    out.leader_constrained = true;
+  }
+  const LaneChangePlanner planner(options.planner, DefaultSafeDistanceModel(), road);
+  LaneChangePlan plan = planner.Plan(req, obstacles);
+  if (!plan.accepted() && out.leader_constrained) {
+    out.gap_rejected_with_leader = plan.status == LaneChangePlanStatus::kGapRejected;
+    obstacles.clear();
+    plan = planner.Plan(req, obstacles);
+  }
+  out.status = ToString(plan.status);
+  out.message = plan.message;
+  if (!plan.accepted()) return out;
+  out.planned = true;
+  out.plan = PlanComfort(plan, options.comfort_sample_step_s);
+  const LaneChangeReference& ref = *plan.reference;
+  for (double t = plan.start_time_s; t <= plan.end_time_s + 1e-9; t += 0.1) {
+    const ReferencePoint p = ref.Sample(t);
+    out.planned_path.push_back({t, p.x_m + half_len, p.y_m});
+  }
+  if (!options.closed_loop) return out;
+
+  // Closed loop: MPC on the CVODE plant, from the human's start state.
+  MpcSettings s = options.mpc;
+  s.ego_geometry = options.vehicle.geometry;
+  s.min_y_m = road.RightEdgeY() - options.road_margin_m + 0.5 * options.vehicle.geometry.width_m;
+  s.max_y_m = road.LeftEdgeY() + options.road_margin_m - 0.5 * options.vehicle.geometry.width_m;
+  NonlinearMpc mpc(DynamicBicycle(options.vehicle, options.plant.model), s);
+  VehicleState x0;
+  x0.x_m = req.ego.x_m;
+  x0.y_m = req.ego.y_m;
+  x0.heading_rad = req.ego.heading_rad;
+  x0.vx_mps = req.ego.speed_mps;
+  EgoPlant plant(options.vehicle, x0, options.plant);
+  const CubicLaneChangeReference mpc_ref(ref, req.ego.speed_mps);
+  const CubicLaneChangePath& path = ref.path();
+  const double xs = ref.path_start_x_m(), ys = ref.path_start_y_m();
+  const double period = options.plant.period_s;
+  const int steps = static_cast<int>(std::ceil((plan.end_time_s + options.tail_s) / period));
+  double se = 0.0, sh = 0.0, solve_s = 0.0;
+  double last_ydot = std::numeric_limits<double>::quiet_NaN();
+  auto record = [&](const VehicleState& st) {
+    const double e_y = st.y_m - (ys + path.Y(st.x_m - xs));
+    double e_psi = st.heading_rad - path.Heading(st.x_m - xs);
+    e_psi = std::atan2(std::sin(e_psi), std::cos(e_psi));
+    se += e_y * e_y;
+    sh += e_psi * e_psi;
+    out.tracking.lateral_max_m = std::max(out.tracking.lateral_max_m, std::abs(e_y));
+    out.tracking.heading_max_rad = std::max(out.tracking.heading_max_rad, std::abs(e_psi));
+    ++out.tracking.steps;
+    out.simulated_path.push_back({plant.time_s(), st.x_m + half_len, st.y_m});
+    const double ydot = st.vx_mps * std::sin(st.heading_rad) + st.vy_mps * std::cos(st.heading_rad);
+    if (std::isfinite(last_ydot))
+      out.tracking.peak_lat_acc_mps2 = std::max(out.tracking.peak_lat_acc_mps2, std::abs(ydot - last_ydot) / period);
+    last_ydot = ydot;
+  };
+  record(plant.state());
+  for (int k = 0; k < steps; ++k) {
+    const MpcSolution sol = mpc.Solve(plant.time_s(), mpc.StateVector(plant.state()), plant.last_input(), mpc_ref, obstacles);
+    solve_s += sol.stats.wall_time_s;
+    if (!IsSolved(sol.stats.status)) ++out.tracking.mpc_not_solved;
+    if (sol.stats.fallback != MpcFallback::kNone) ++out.tracking.mpc_fallbacks;
+    const PlantStepResult r = plant.Step(sol.first_input);
+    if (!r.ok) {
+      out.tracking.plant_ok = false;
+      break;
+    }
+    record(plant.state());
+  }
+  out.tracked = out.tracking.plant_ok;
+  const double n = std::max(1, out.tracking.steps);
+  out.tracking.lateral_rms_m = std::sqrt(se / n);
+  out.tracking.heading_rms_rad = std::sqrt(sh / n);
+  out.tracking.mean_solve_ms = 1e3 * solve_s / std::max(1, steps);
+  return out;
+}
+
+}  // namespace safelane
