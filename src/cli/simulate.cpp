@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
@@ -22,9 +23,10 @@ struct SimulateOptions {
   std::string scenario = "all";
   std::string variant = "all";
   std::string out_dir = "results";
-  std::string models = "sim";
   long long seed = -1;  ///< >= 0: sample this member of the scenario's randomised family
   bool quiet = false;
+  ComparisonOptions comparison;  ///< --config's closed_loop section, then --models
+  std::shared_ptr<ConfigState> config;
 };
 
 std::string Fmt(double v, const char* f = "%.3f") {
@@ -35,13 +37,13 @@ std::string Fmt(double v, const char* f = "%.3f") {
 }
 
 int RunSimulate(const SimulateOptions& o) {
+  if (o.config) o.config->Check();
   std::vector<std::string> scenarios =
       o.scenario == "all" ? BuiltinScenarioNames() : std::vector<std::string>{o.scenario};
   std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
-  for (const std::string& v : variants) VariantPredictorName(v, o.models);  // validates the name
-  ComparisonOptions copt;
-  copt.models = o.models;
+  ComparisonOptions copt = o.comparison;
   copt.Validate();
+  for (const std::string& v : variants) VariantPredictorName(v, copt.models);  // validates the name
   // Resolve every scenario before running anything: a bad file stops the run before any output.
   std::vector<Scenario> resolved;
   for (const std::string& name : scenarios) {
@@ -50,7 +52,7 @@ int RunSimulate(const SimulateOptions& o) {
     resolved.push_back(std::move(s));
   }
   nlohmann::json summary = {{"scenarios", nlohmann::json::object()}};
-  const bool tty = !o.quiet && isatty(STDERR_FILENO);
+  const bool tty = ShowProgress(o.quiet);
   for (const Scenario& s : resolved) {
     for (const std::string& v : variants) {
       if (tty) std::cerr << "\rsimulating " << s.name << " / " << v << "-mpc ...            " << std::flush;
@@ -63,13 +65,13 @@ int RunSimulate(const SimulateOptions& o) {
     }
   }
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
-  const BuildInfo& b = GetBuildInfo();
-  summary["settings"] = {{"models", o.models}, {"seed", o.seed}, {"variants", variants}};
+  summary["settings"] = {{"models", copt.models}, {"seed", o.seed}, {"variants", variants}};
+  // The effective configuration: `safelane simulate --config <out>/summary.json` with the same
+  // --scenario and --seed reruns this.
+  summary["config"] = {{"closed_loop", ConfigToJson(copt)}};
   summary["scenario_definitions"] = nlohmann::json::object();
   for (const Scenario& s : resolved) summary["scenario_definitions"][s.name] = ScenarioToJson(s);
-  summary["provenance"] = {{"version", b.version},   {"commit", b.commit},          {"compiler", b.compiler},
-                           {"ipopt", b.ipopt_version}, {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
-                           {"eigen", b.eigen_version}, {"machine", MachineDescription()}};
+  summary["provenance"] = ProvenanceJson();
   std::filesystem::create_directories(o.out_dir);
   WriteFileAtomically(o.out_dir + "/summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
   if (o.quiet) return kExitOk;
@@ -97,6 +99,8 @@ int RunSimulate(const SimulateOptions& o) {
 static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner& run) {
   auto opts = std::make_shared<SimulateOptions>();
   CLI::App* sub = app.add_subcommand("simulate", "Closed-loop episodes: the MPC with each predictor in a scenario");
+  opts->config = AddConfigOption(
+      sub, [opts](const ConfigFile& f) { LoadConfigSection(f, "closed_loop", opts->comparison); }, "closed_loop");
   sub->add_option("--scenario", opts->scenario,
                   "Built-in scenario (lane-change, emergency-braking), a scenario .json file, or all")
       ->capture_default_str();
@@ -105,15 +109,17 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
       ->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->capture_default_str();
-  sub->add_option("--models", opts->models, "Networks for lstm/nio: sim (lstm-sim, nio-sim) or ngsim")
+  sub->add_option("--models", opts->comparison.models, "Networks for lstm/nio: sim (lstm-sim, nio-sim) or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
   sub->add_option("--seed", opts->seed, "Sample this member of the scenario's randomised family (default: the base scenario)");
-  sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
-  sub->footer("Examples:\n"
-              "  safelane simulate                                  # both paper scenarios, all variants -> results/\n"
-              "  safelane simulate --scenario emergency-braking --variant lstm --out out/\n"
-              "  safelane simulate --scenario my-scenario.json --variant all --seed 7");
+  AddVerbosityFlags(sub, opts->quiet);
+  sub->footer(HelpFooter(
+      "  safelane simulate                                  # both paper scenarios, all variants -> results/\n"
+      "  safelane simulate --scenario emergency-braking --variant lstm --out out/\n"
+      "  safelane simulate --scenario my-scenario.json --variant all --seed 7\n"
+      "  safelane simulate --config my.json --variant cv     # closed_loop section of a configuration file\n"
+      "  safelane simulate --config out/summary.json --scenario emergency-braking --variant lstm --out rerun/"));
   sub->callback([opts, &run] { run = [opts] { return RunSimulate(*opts); }; });
 });
 

@@ -1,0 +1,103 @@
+#pragma once
+// Configuration files (docs/configuration.md): every tunable of the toolkit's parameter structs
+// as JSON, with the structs' defaults as the documented defaults. A configuration file is one
+// JSON object whose members are sections:
+//
+//   closed_loop  ComparisonOptions: predictor models, MPC controller (MPC settings with weights,
+//                bounds, keep-out constraints with their Gipps parameters, Ipopt options), the
+//                lane-change planner, the decision layer, the episode (observer, plant with its
+//                tyre model and CVODE options); read by `simulate` and `benchmark closed-loop`
+//   ipopt        IpoptSettings overrides for both problems of `benchmark nmpc`
+//   train        TrainOptions (architecture, Adam, epochs, ...); read by `train`
+//   protocol     ProtocolOptions (NGSIM windows and splits); read by `train` and `evaluate`
+//   vehicle, truck, gipps, rss, rai, planner, mpc
+//                the parameter sets on their own, for programs that use the library
+//                (LoadConfigSection); the closed loop reads its copies from closed_loop
+//
+// Reading is strict: a key that the struct does not have, a value of the wrong type and a value
+// that the struct's Validate() rejects are InputErrors naming the file and the dotted key
+// ("cfg.json: closed_loop.controller.mpc.weights.heading: must be non-negative"). Keys that a
+// file leaves out keep the value they had before (the defaults, or what an earlier layer set),
+// so a file needs only the values it changes. Infinite values are written as the strings "inf"
+// and "-inf" (JSON has no infinity); numbers are written with enough digits to read back
+// identically, so defaults -> file -> load gives the same structs.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "safelane/control/mpc.hpp"
+#include "safelane/dynamics/vehicle_parameters.hpp"
+#include "safelane/planning/lane_change_planner.hpp"
+#include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/training.hpp"
+#include "safelane/safety/gipps.hpp"
+#include "safelane/safety/risk.hpp"
+#include "safelane/safety/rss.hpp"
+#include "safelane/sim/comparison.hpp"
+
+namespace safelane {
+
+/// JSON of each parameter struct (every field, in declaration order).
+nlohmann::json ConfigToJson(const VehicleParameters& p);
+nlohmann::json ConfigToJson(const TyreParameters& p);
+nlohmann::json ConfigToJson(const GippsParameters& p);
+nlohmann::json ConfigToJson(const RssParameters& p);
+nlohmann::json ConfigToJson(const RaiParameters& p);
+nlohmann::json ConfigToJson(const LaneChangePlannerParameters& p);
+nlohmann::json ConfigToJson(const IpoptSettings& p);
+nlohmann::json ConfigToJson(const MpcSettings& p);
+nlohmann::json ConfigToJson(const MpcControllerOptions& p);
+nlohmann::json ConfigToJson(const EpisodeOptions& p);  ///< without the on_step hook and `record`
+nlohmann::json ConfigToJson(const ComparisonOptions& p);
+nlohmann::json ConfigToJson(const TrainOptions& p);    ///< without checkpoint_path and resume (command-line only)
+nlohmann::json ConfigToJson(const ProtocolOptions& p);
+
+/// Reads the members present in `j` into `out` (absent members keep their value). An unknown
+/// member or a value of the wrong type throws InvalidParameter naming `key` + ".member"; the
+/// values are not validated here (LoadConfigSection does that).
+void ConfigFromJson(const nlohmann::json& j, VehicleParameters& out, const std::string& key = "vehicle");
+void ConfigFromJson(const nlohmann::json& j, TyreParameters& out, const std::string& key = "tyre");
+void ConfigFromJson(const nlohmann::json& j, GippsParameters& out, const std::string& key = "gipps");
+void ConfigFromJson(const nlohmann::json& j, RssParameters& out, const std::string& key = "rss");
+void ConfigFromJson(const nlohmann::json& j, RaiParameters& out, const std::string& key = "rai");
+void ConfigFromJson(const nlohmann::json& j, LaneChangePlannerParameters& out, const std::string& key = "planner");
+void ConfigFromJson(const nlohmann::json& j, IpoptSettings& out, const std::string& key = "ipopt");
+void ConfigFromJson(const nlohmann::json& j, MpcSettings& out, const std::string& key = "mpc");
+void ConfigFromJson(const nlohmann::json& j, MpcControllerOptions& out, const std::string& key = "controller");
+void ConfigFromJson(const nlohmann::json& j, EpisodeOptions& out, const std::string& key = "episode");
+void ConfigFromJson(const nlohmann::json& j, ComparisonOptions& out, const std::string& key = "closed_loop");
+void ConfigFromJson(const nlohmann::json& j, TrainOptions& out, const std::string& key = "train");
+void ConfigFromJson(const nlohmann::json& j, ProtocolOptions& out, const std::string& key = "protocol");
+
+/// The sections `safelane config --defaults` prints, in order ("all" prints them together),
+/// plus "scenario" (the built-in lane-change scenario, in the scenario format of
+/// docs/simulation.md; scenarios are separate files given with --scenario).
+const std::vector<std::string>& ConfigSectionNames();
+/// The complete default file of a section (`{"<section>": {...}}`), or of all sections;
+/// "scenario" gives the scenario file itself. Throws InvalidParameter for another name.
+nlohmann::json DefaultConfig(const std::string& section);
+
+/// A parsed configuration file. A result file of the toolkit (simulate's summary.json, the
+/// benchmarks' and evaluate's JSON) records its effective configuration in a "config" member:
+/// given such a file, the configuration is that member, so a result reruns with
+/// `--config result.json`.
+struct ConfigFile {
+  std::string path;     ///< for error messages
+  nlohmann::json root;  ///< the sections
+  bool Has(const std::string& section) const { return root.contains(section); }
+};
+
+/// Reads and checks a configuration file: a missing file, bad JSON, an unknown section, an
+/// unknown key or a value out of range in any section is an InputError naming the file (and the
+/// line, for bad JSON) and the dotted key.
+ConfigFile LoadConfigFile(const std::string& path);
+ConfigFile ParseConfigText(const std::string& text, const std::string& source);
+
+/// Applies the section `section` of `file` (if present) onto `out` and validates the result with
+/// the struct's Validate(section); errors are InputErrors naming the file and the key.
+/// Returns whether the section was present.
+template <typename T>
+bool LoadConfigSection(const ConfigFile& file, const std::string& section, T& out);
+
+}  // namespace safelane

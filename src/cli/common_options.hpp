@@ -1,0 +1,79 @@
+#pragma once
+// Options shared by the subcommands (docs/cli.md): --config FILE (a configuration file,
+// docs/configuration.md, applied before the other options so that command-line flags override
+// it), --quiet / --verbose, the exit-code footer, the progress-display rule (only on a terminal)
+// and the provenance block every result file carries.
+#include <unistd.h>
+
+#include <exception>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "safelane/core/version.hpp"
+#include "safelane/sim/config.hpp"
+
+namespace safelane::cli {
+
+/// What --config read, and an error to report once the command runs (an exception must not
+/// escape CLI11's parsing: main() maps exceptions to exit codes only around the run).
+struct ConfigState {
+  std::string path;
+  std::exception_ptr error;
+  /// Rethrows a deferred error (as InputError, exit code 3).
+  void Check() const {
+    if (error) std::rethrow_exception(error);
+  }
+};
+
+/// Adds --config FILE to `sub`. Call it before adding the options that the file may set: CLI11
+/// runs option callbacks in the order the options were added, so `apply` (which loads the
+/// file's sections into the command's option structs) runs first and the later options'
+/// values, when given on the command line, overwrite what the file set.
+inline std::shared_ptr<ConfigState> AddConfigOption(CLI::App* sub, std::function<void(const ConfigFile&)> apply,
+                                                    const std::string& sections) {
+  auto state = std::make_shared<ConfigState>();
+  sub->add_option_function<std::string>(
+      "--config",
+      [state, apply](const std::string& path) {
+        state->path = path;
+        try {
+          apply(LoadConfigFile(path));
+        } catch (...) {
+          state->error = std::current_exception();
+        }
+      },
+      "Configuration file (sections " + sections +
+          "; `safelane config --defaults all` prints one). A result file that records its configuration "
+          "works too. Command-line flags override it.");
+  return state;
+}
+
+/// --quiet and --verbose (mutually exclusive).
+inline void AddVerbosityFlags(CLI::App* sub, bool& quiet, bool* verbose = nullptr) {
+  CLI::Option* q = sub->add_flag("--quiet,-q", quiet, "Print nothing on success (errors still go to stderr)");
+  if (verbose) sub->add_flag("--verbose,-v", *verbose, "Print more detail (per-step or per-episode lines)")->excludes(q);
+}
+
+/// The footer of every subcommand: its examples, then the exit codes.
+inline std::string HelpFooter(const std::string& examples) {
+  return "Examples:\n" + examples +
+         "\nExit codes: 0 ok, 1 run failed, 2 bad command line, 3 bad input file or value (docs/cli.md).";
+}
+
+/// Progress displays go to stderr, and only when it is a terminal and not --quiet.
+inline bool ShowProgress(bool quiet) { return !quiet && ::isatty(STDERR_FILENO); }
+
+/// The provenance block of a result file: commit, versions of the toolkit and its solvers,
+/// compiler, machine.
+inline nlohmann::json ProvenanceJson() {
+  const BuildInfo& b = GetBuildInfo();
+  return {{"version", b.version},        {"commit", b.commit},          {"compiler", b.compiler},
+          {"ipopt", b.ipopt_version},    {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
+          {"eigen", b.eigen_version},    {"machine", MachineDescription()}};
+}
+
+}  // namespace safelane::cli
