@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/control/scenarios.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
@@ -27,6 +28,8 @@ struct NmpcBenchOptions {
   std::string warm_start = "default";  ///< default (each problem's own) | primal | primal-dual
   bool quiet = false;
   std::vector<std::string> ipopt_options;  ///< name=value, applied to both problems
+  std::shared_ptr<ConfigState> config;
+  nlohmann::json ipopt_overrides = nlohmann::json::object();  ///< --config's ipopt section, as given
 };
 
 // "name=value": an integer if it parses as one, else a number, else a string.
@@ -84,6 +87,7 @@ void Print(const std::string& name, const MpcBenchmarkCases& c) {
 }
 
 int RunNmpcBenchmark(const NmpcBenchOptions& o) {
+  if (o.config) o.config->Check();
   if (o.steps < 1) throw InvalidParameter("--steps", "must be >= 1");
   if (o.cold_repeats < 1) throw InvalidParameter("--cold-repeats", "must be >= 1");
   nlohmann::json out;
@@ -91,6 +95,10 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   if (o.only == "all" || o.only == "reference") scenarios.push_back(NmpcReferenceScenario());
   if (o.only == "all" || o.only == "default") scenarios.push_back(NmpcDefaultScenario());
   for (MpcScenario& sc : scenarios) {
+    if (!o.ipopt_overrides.empty()) {
+      ConfigFile overrides{o.config->path, {{"ipopt", o.ipopt_overrides}}};
+      LoadConfigSection(overrides, "ipopt", sc.settings.ipopt);  // only the keys the file gives
+    }
     if (o.warm_start != "default") sc.settings.ipopt.warm_start_multipliers = o.warm_start == "primal-dual";
     for (const std::string& spec : o.ipopt_options) ApplyIpoptOption(spec, sc.settings.ipopt);
     const MpcBenchmarkCases c = RunMpcBenchmark(sc, o.steps, o.cold_repeats);
@@ -100,6 +108,7 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
                     {"closed_loop_cold", ToJson(c.closed_loop_cold)},
                     {"model", sc.dynamic_model ? "dynamic_bicycle" : "kinematic_bicycle"},
                     {"obstacles", sc.obstacles.size()},
+                    {"mpc_settings", ConfigToJson(sc.settings)},
                     {"final_state_closed_loop_warm",
                      std::vector<double>(c.final_state_warm.data(), c.final_state_warm.data() + c.final_state_warm.size())}};
   }
@@ -109,7 +118,12 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   out["versions"] = {{"safelane", b.version}, {"ipopt", b.ipopt_version}, {"compiler", b.compiler},
                      {"build_type", b.build_type}, {"eigen", b.eigen_version}};
   out["settings"] = {{"closed_loop_steps", o.steps}, {"cold_repeats", o.cold_repeats},
-                     {"warm_start", o.warm_start}, {"horizon_steps", 40}, {"step_s", 0.1}};
+                     {"warm_start", o.warm_start}, {"horizon_steps", 40}, {"step_s", 0.1},
+                     {"ipopt_options", o.ipopt_options}};
+  // What --config set (each problem keeps its own Ipopt settings otherwise; the effective ones
+  // are in <problem>.mpc_settings): rerun with --config <this file> and the same flags.
+  out["config"] = {{"ipopt", o.ipopt_overrides}};
+  out["provenance"] = ProvenanceJson();
   if (!o.json_path.empty()) {
     WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
     if (!o.quiet) std::cout << "wrote " << o.json_path << "\n";
@@ -130,6 +144,12 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
   CLI::App* bench = GetOrAddSubcommand(app, "benchmark", "Benchmarks that print figures and write JSON");
   auto opts = std::make_shared<NmpcBenchOptions>();
   CLI::App* sub = bench->add_subcommand("nmpc", "NMPC on Ipopt: reference problem and default dynamic-bicycle problem");
+  opts->config = AddConfigOption(
+      sub,
+      [opts](const ConfigFile& f) {
+        if (f.Has("ipopt")) opts->ipopt_overrides = f.root["ipopt"];  // checked by LoadConfigFile
+      },
+      "ipopt: overrides applied to both problems");
   sub->add_option("--json", opts->json_path, "Write the results to this JSON file");
   sub->add_option("--steps", opts->steps, "Closed-loop steps per run")->capture_default_str();
   sub->add_option("--cold-repeats", opts->cold_repeats, "Repetitions of the cold t0 = 0 solve")->capture_default_str();
@@ -139,8 +159,12 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
       ->check(CLI::IsMember({"default", "primal", "primal-dual"}))
       ->capture_default_str();
   sub->add_option("--ipopt", opts->ipopt_options, "Extra Ipopt option name=value (repeatable), e.g. mumps_pivot_order=0");
-  sub->add_flag("--quiet", opts->quiet, "Print nothing but errors");
-  sub->footer("Example:\n  safelane benchmark nmpc --json results/nmpc.json");
+  AddVerbosityFlags(sub, opts->quiet);
+  sub->footer(HelpFooter(
+      "  safelane benchmark nmpc --json results/nmpc.json\n"
+      "  safelane benchmark nmpc --only default --steps 50 --cold-repeats 10 --ipopt mumps_pivot_order=0\n"
+      "  safelane benchmark nmpc --config ipopt.json --json tuned.json   # {\"ipopt\": {\"mu_strategy\": \"adaptive\"}}\n"
+      "Exit code 1 when some solve neither converged nor fell back."));
   sub->callback([opts, &run] { run = [opts] { return RunNmpcBenchmark(*opts); }; });
 });
 

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
@@ -18,6 +19,8 @@ namespace {
 struct EvaluateOptions {
   std::string data, model, split = "test", json;
   bool quiet = false;
+  ProtocolOptions protocol;  ///< --config's protocol section (for cv and ca; a network uses its own)
+  std::shared_ptr<ConfigState> config;
 };
 
 int SplitIndex(const std::string& s) {
@@ -29,20 +32,23 @@ int SplitIndex(const std::string& s) {
 }
 
 int RunEvaluate(const EvaluateOptions& o) {
+  if (o.config) o.config->Check();
   const int split = SplitIndex(o.split);
   const std::unique_ptr<Predictor> predictor = MakePredictor(o.model);
-  ProtocolOptions protocol;
+  ProtocolOptions protocol = o.protocol;
   if (auto* net = dynamic_cast<const NetworkPredictor*>(predictor.get())) protocol = net->model().protocol;
   const Dataset data = LoadDataset(o.data, protocol);
   const EvaluationResult r = Evaluate(*predictor, data, split);
   if (!o.quiet) std::cout << FormatEvaluationTable(r);
   if (!o.json.empty()) {
     nlohmann::json j = nlohmann::json::parse(EvaluationToJsonText(r));
-    const BuildInfo& bi = GetBuildInfo();
     j["data"] = o.data;
     j["model_source"] = o.model;
-    j["provenance"] = {{"version", bi.version}, {"commit", bi.commit}, {"compiler", bi.compiler},
-                       {"eigen", bi.eigen_version}, {"machine", MachineDescription()}};
+    j["settings"] = {{"split", o.split}};
+    // The effective protocol (a network's own, else the configuration's): rerun with
+    // `safelane evaluate --config <this file> --data ... --model ...`.
+    j["config"] = {{"protocol", ConfigToJson(protocol)}};
+    j["provenance"] = ProvenanceJson();
     WriteFileAtomically(o.json, [&](std::ostream& os) { os << j.dump(2) << '\n'; });
     if (!o.quiet) std::cout << "wrote " << o.json << "\n";
   }
@@ -54,12 +60,17 @@ int RunEvaluate(const EvaluateOptions& o) {
 static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner& run) {
   auto opts = std::make_shared<EvaluateOptions>();
   CLI::App* sub = app.add_subcommand("evaluate", "Evaluate a motion predictor on an NGSIM split (RMSE, ADE, FDE, intention)");
+  opts->config = AddConfigOption(
+      sub, [opts](const ConfigFile& f) { LoadConfigSection(f, "protocol", opts->protocol); }, "protocol");
   sub->add_option("--data", opts->data, "NGSIM data: a folder of the metric subset or an official export CSV")->required();
   sub->add_option("--model", opts->model, "cv, ca, a shipped model (lstm-ngsim, nio-ngsim, intention-ngsim) or a model file")->required();
   sub->add_option("--split", opts->split, "Split to evaluate")->check(CLI::IsMember({"test", "all", "train", "validation"}))->capture_default_str();
   sub->add_option("--json", opts->json, "Write the metrics as JSON to this file");
-  sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
-  sub->footer("Example:\n  safelane evaluate --data ../shared/data/ngsim-us101-subset/tracks --model lstm-ngsim --json lstm.json");
+  AddVerbosityFlags(sub, opts->quiet);
+  sub->footer(HelpFooter(
+      "  safelane evaluate --data ../shared/data/ngsim-us101-subset/tracks --model lstm-ngsim --json lstm.json\n"
+      "  safelane evaluate --data trajectories-0750am-0805am.csv --model cv --split all\n"
+      "  safelane evaluate --data tracks/ --model my-lstm.json --json my.json"));
   sub->callback([opts, &run] { run = [opts] { return RunEvaluate(*opts); }; });
 });
 

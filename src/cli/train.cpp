@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/evaluation.hpp"
@@ -25,8 +26,10 @@ struct TrainCliOptions {
   std::uint64_t seed = 1;
   double intention_horizon_s = ProtocolOptions{}.intention_horizon_s;
   TrainOptions train;
+  ProtocolOptions protocol;  ///< --config's protocol section; --intention-horizon overrides
   bool resume = false, quiet = false, no_test = false;
   std::string command;
+  std::shared_ptr<ConfigState> config;
 };
 
 std::string Clock(double s) {
@@ -37,6 +40,7 @@ std::string Clock(double s) {
 }
 
 int RunTrain(TrainCliOptions o) {
+  if (o.config) o.config->Check();
   TrainOptions t = o.train;
   t.kind = ModelKindFromString(o.kind);
   t.seed = o.seed;
@@ -44,13 +48,13 @@ int RunTrain(TrainCliOptions o) {
   t.checkpoint_path = o.checkpoint.empty() ? o.out + ".checkpoint" : o.checkpoint;
   if (o.resume && !std::filesystem::exists(t.checkpoint_path))
     throw InputError(t.checkpoint_path, 0, "no checkpoint to resume from");
-  ProtocolOptions protocol;
+  ProtocolOptions protocol = o.protocol;
   protocol.intention_horizon_s = o.intention_horizon_s;
   const Dataset data = LoadDataset(o.data, protocol);
   if (!o.quiet)
     std::cerr << "train " << o.kind << ": " << data.tracks.size() << " tracks, " << data.windows.size()
               << " windows from " << o.data << "\n";
-  const bool tty = ::isatty(2);
+  const bool tty = ShowProgress(o.quiet);
   const ProgressCallback progress = [&](const TrainProgress& p) {
     if (o.quiet) return;
     char buf[320];
@@ -70,6 +74,9 @@ int RunTrain(TrainCliOptions o) {
   model.name = o.name.empty() ? std::filesystem::path(o.out).stem().string() : o.name;
   nlohmann::json training = nlohmann::json::parse(model.training_json);
   training["command"] = o.command;
+  // The effective configuration: `safelane train --config <model file> --data ... --out ...`
+  // trains with the same settings.
+  training["config"] = {{"train", ConfigToJson(t)}, {"protocol", ConfigToJson(protocol)}};
   model.training_json = training.dump();
   nlohmann::json metrics = nlohmann::json::parse(model.metrics_json);
   if (!o.no_test) {
@@ -89,6 +96,16 @@ int RunTrain(TrainCliOptions o) {
 static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) {
   auto o = std::make_shared<TrainCliOptions>();
   CLI::App* sub = app.add_subcommand("train", "Train a network motion predictor (lstm, nio, intention) on NGSIM data");
+  o->config = AddConfigOption(
+      sub,
+      [o](const ConfigFile& f) {
+        if (LoadConfigSection(f, "train", o->train)) {
+          o->kind = ToString(o->train.kind);
+          o->seed = o->train.seed;
+        }
+        if (LoadConfigSection(f, "protocol", o->protocol)) o->intention_horizon_s = o->protocol.intention_horizon_s;
+      },
+      "train, protocol");
   sub->add_option("--data", o->data, "NGSIM data: a folder of the metric subset or an official export CSV")->required();
   sub->add_option("--model", o->kind, "Network to train")->check(CLI::IsMember({"lstm", "nio", "intention"}))->capture_default_str();
   sub->add_option("--out", o->out, "Model file to write")->required();
@@ -112,8 +129,13 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
   sub->add_option("--class-weight-power", o->train.class_weight_power, "Intention class weights (N/(3 N_c))^p")->capture_default_str();
   sub->add_option("--intention-horizon", o->intention_horizon_s, "Label left/right when the crossing is at most this far ahead [s]")->capture_default_str();
   sub->add_flag("--no-test", o->no_test, "Do not evaluate on the test split after training");
-  sub->add_flag("--quiet", o->quiet, "No progress display");
-  sub->footer("Example:\n  safelane train --data ../shared/data/ngsim-us101-subset/tracks --model lstm --out models/lstm-ngsim.json --seed 1");
+  AddVerbosityFlags(sub, o->quiet);
+  sub->footer(HelpFooter(
+      "  safelane train --data ../shared/data/ngsim-us101-subset/tracks --model lstm --out models/lstm-ngsim.json --seed 1\n"
+      "  safelane train --data trajectories-0750am-0805am.csv --model nio --out my-nio.json --epochs 5\n"
+      "  safelane train --config my.json --data tracks/ --out my-lstm.json      # train and protocol sections\n"
+      "  safelane train --config my-lstm.json --data tracks/ --out again.json  # the settings a model file records\n"
+      "Progress (epoch, batch, loss, time left) goes to stderr when it is a terminal; per-epoch lines otherwise."));
   sub->callback([o, sub, &run] {
     std::string cmd = "safelane train";
     for (const auto& opt : sub->get_options())

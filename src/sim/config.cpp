@@ -562,6 +562,13 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     const json cfg = f.root["config"];
     if (!cfg.is_object()) throw InputError(source, 0, "config: the recorded configuration must be an object");
     f.root = cfg;
+  } else if (f.root.is_object() && f.root.contains("content") && f.root["content"].is_object() &&
+             f.root["content"].contains("training") && f.root["content"]["training"].is_object()) {
+    // A model file (prediction/model.hpp): the training record's configuration.
+    const json& training = f.root["content"]["training"];
+    if (!training.contains("config") || !training["config"].is_object())
+      throw InputError(source, 0, "content.training.config: this model file records no configuration (trained before it was recorded)");
+    f.root = json(training["config"]);
   }
   CheckAllSections(f);
   return f;

@@ -152,7 +152,7 @@ TEST_CASE("config: a result file's recorded configuration is its configuration",
   CHECK_THROWS_AS(ParseConfigText(R"({"config": {}})", "x.json"), InputError);
 }
 
-TEST_CASE("config: default files of every section; unknown section names are rejected", "[unit][sim][config]") {
+TEST_CASE("config: default files of every section, and unknown section names rejected", "[unit][sim][config]") {
   for (const std::string& s : ConfigSectionNames()) {
     const json d = DefaultConfig(s);
     if (s == "scenario") {
