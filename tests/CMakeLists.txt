@@ -21,11 +21,12 @@ foreach(module core dynamics prediction safety planning control sim analysis clo
   endif()
 endforeach()
 
-# Install the package into the build tree and build a consumer project against it.
+# Install the package into the build tree and build a consumer project against it: the
+# example of examples/use_installed/project.
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND}
     -DBUILD_DIR=${PROJECT_BINARY_DIR}
-    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+    -DCONSUMER_DIR=${PROJECT_SOURCE_DIR}/examples/use_installed/project
     -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
     -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.cmake)
