@@ -40,3 +40,4 @@ if(SAFELANE_BUILD_BENCHMARKS)
 endif()
 
 include(cmake/SafelaneInstall.cmake)
+include(cmake/SafelaneDocs.cmake)  # `docs` target (API reference) when Doxygen is installed

@@ -48,7 +48,8 @@ inline std::shared_ptr<ConfigState> AddConfigOption(CLI::App* sub, std::function
       },
       "Configuration file (sections " + sections +
           "; `safelane config --defaults all` prints one). A result file that records its configuration "
-          "works too. Command-line flags override it.");
+          "works too. Command-line flags override it.")
+      ->type_name("FILE");
   return state;
 }
 

@@ -24,7 +24,7 @@ struct SimulateOptions {
   std::string variant = "all";
   std::string out_dir = "results";
   long long seed = -1;  ///< >= 0: sample this member of the scenario's randomised family
-  bool quiet = false;
+  bool quiet = false, verbose = false;
   ComparisonOptions comparison;  ///< --config's closed_loop section, then --models
   std::shared_ptr<ConfigState> config;
 };
@@ -62,6 +62,14 @@ int RunSimulate(const SimulateOptions& o) {
       m["predictor"] = run.predictor;
       m["status"] = run.episode.status;
       summary["scenarios"][s.name][v] = m;
+      if (o.verbose) {
+        if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
+        std::fprintf(stderr, "%s / %s-mpc: %s, %.1f s simulated in %.1f s wall, %d fallbacks, %d unsolved, %d aborts\n",
+                     s.name.c_str(), v.c_str(), run.episode.status.c_str(), run.episode.simulated_s,
+                     run.episode.wall_s, run.metrics.fallbacks, run.metrics.unsolved, run.metrics.lane_change_aborts);
+        for (const EventLogEntry& e : run.episode.events)
+          std::fprintf(stderr, "  t = %6.2f s  event %zu: %s\n", e.time_s, e.event_index, e.what.c_str());
+      }
     }
   }
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
@@ -113,7 +121,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
   sub->add_option("--seed", opts->seed, "Sample this member of the scenario's randomised family (default: the base scenario)");
-  AddVerbosityFlags(sub, opts->quiet);
+  AddVerbosityFlags(sub, opts->quiet, &opts->verbose);
   sub->footer(HelpFooter(
       "  safelane simulate                                  # both paper scenarios, all variants -> results/\n"
       "  safelane simulate --scenario emergency-braking --variant lstm --out out/\n"
