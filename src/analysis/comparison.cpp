@@ -11,15 +11,15 @@
 
 namespace safelane {
 
-LaneChangePlannerParameters ComparisonOptions::DefaultComparisonPlanner() {
+LaneChangePlannerParameters LaneChangeComparisonOptions::DefaultComparisonPlanner() {
   LaneChangePlannerParameters p;
   p.max_start_delay_s = 0.0;  // the human chose the moment: start now or not at all
   return p;
 }
 
-ComparisonOptions::ComparisonOptions() : mpc(ClosedLoopMpcSettings()) {}
+LaneChangeComparisonOptions::LaneChangeComparisonOptions() : mpc(ClosedLoopMpcSettings()) {}
 
-void ComparisonOptions::Validate(const std::string& prefix) const {
+void LaneChangeComparisonOptions::Validate(const std::string& prefix) const {
   planner.Validate(prefix + ".planner");
   mpc.Validate(prefix + ".mpc");
   plant.Validate(prefix + ".plant");
@@ -28,6 +28,7 @@ void ComparisonOptions::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(tail_s, prefix + ".tail_s");
   detail::RequirePositive(comfort_sample_step_s, prefix + ".comfort_sample_step_s");
   detail::RequirePositive(leader_length_m, prefix + ".leader_length_m");
+  smoothing.Validate(prefix + ".smoothing");
 }
 
 ComfortFigures PlanComfort(const LaneChangePlan& plan, double step_s) {
@@ -76,7 +77,7 @@ VehicleTrack ConstantVelocityTrack(int id, const VehicleGeometry& g, double t0, 
 
 }  // namespace
 
-PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const ComparisonOptions& options) {
+PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
   options.Validate();
   PlannedComparison out;
   out.human.duration_s = h.duration_s;
@@ -135,9 +136,11 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   out.planned = true;
   out.plan = PlanComfort(plan, options.comfort_sample_step_s);
   const LaneChangeReference& ref = *plan.reference;
-  for (double t = plan.start_time_s; t <= plan.end_time_s + 1e-9; t += 0.1) {
+  for (int k = 0;; ++k) {
+    const double t = std::min(plan.start_time_s + 0.1 * k, plan.end_time_s);
     const ReferencePoint p = ref.Sample(t);
     out.planned_path.push_back({t, p.x_m + half_len, p.y_m});
+    if (t >= plan.end_time_s) break;
   }
   if (!options.closed_loop) return out;
 
@@ -179,7 +182,11 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   for (int k = 0; k < steps; ++k) {
     const MpcSolution sol = mpc.Solve(plant.time_s(), mpc.StateVector(plant.state()), plant.last_input(), mpc_ref, obstacles);
     solve_s += sol.stats.wall_time_s;
-    if (!IsSolved(sol.stats.status)) ++out.tracking.mpc_not_solved;
+    if (!IsSolved(sol.stats.status)) {
+      if (out.tracking.mpc_not_solved++ == 0)
+        out.tracking.first_failure = std::string(ToString(sol.stats.status)) + " at t = " + std::to_string(plant.time_s()) +
+                                     " s: " + sol.stats.message;
+    }
     if (sol.stats.fallback != MpcFallback::kNone) ++out.tracking.mpc_fallbacks;
     const PlantStepResult r = plant.Step(sol.first_input);
     if (!r.ok) {
@@ -189,6 +196,30 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
     record(plant.state());
   }
   out.tracked = out.tracking.plant_ok;
+  // The simulated change measured like the human one.
+  std::vector<double> ysim;
+  for (const ComparisonSample& p : out.simulated_path) ysim.push_back(p.y_m);
+  if (out.tracked && ysim.size() >= static_cast<std::size_t>(2 * options.smoothing.half_window + 1)) {
+    const std::vector<double> ay = SavitzkyGolay(ysim, period, 2, options.smoothing);
+    const std::vector<double> jy = options.smoothing.order >= 3 ? SavitzkyGolay(ysim, period, 3, options.smoothing)
+                                                                : std::vector<double>(ysim.size(), 0.0);
+    ComfortFigures& c = out.tracked_comfort;
+    c.duration_s = out.plan.duration_s;
+    c.distance_m = out.plan.distance_m;
+    double sa = 0.0, sj = 0.0;
+    int cnt = 0;
+    for (std::size_t i = 0; i < ysim.size(); ++i) {
+      const double t = out.simulated_path[i].t_s;
+      if (t < plan.start_time_s - 1e-9 || t > plan.end_time_s + 1e-9) continue;
+      c.peak_lat_acc_mps2 = std::max(c.peak_lat_acc_mps2, std::abs(ay[i]));
+      c.peak_lat_jerk_mps3 = std::max(c.peak_lat_jerk_mps3, std::abs(jy[i]));
+      sa += ay[i] * ay[i];
+      sj += jy[i] * jy[i];
+      ++cnt;
+    }
+    c.rms_lat_acc_mps2 = std::sqrt(sa / std::max(1, cnt));
+    c.rms_lat_jerk_mps3 = std::sqrt(sj / std::max(1, cnt));
+  }
   const double n = std::max(1, out.tracking.steps);
   out.tracking.lateral_rms_m = std::sqrt(se / n);
   out.tracking.heading_rms_rad = std::sqrt(sh / n);

@@ -100,6 +100,7 @@ void LaneChangeDetectorOptions::Validate(const std::string& prefix) const {
   detail::RequirePositive(max_half_window_s, prefix + ".max_half_window_s");
   detail::RequireNonNegative(min_lateral_displacement_m, prefix + ".min_lateral_displacement_m");
   detail::RequirePositive(leader_speed_window_s, prefix + ".leader_speed_window_s");
+  detail::RequireNonNegative(quiet_hold_s, prefix + ".quiet_hold_s");
 }
 
 namespace {
@@ -166,6 +167,7 @@ DetectionResult DetectLaneChanges(const LateralTrack& track, const LaneChangeDet
 
   const auto dwell = static_cast<std::size_t>(std::llround(options.min_dwell_s / dt));
   const auto half = static_cast<std::size_t>(std::llround(options.max_half_window_s / dt));
+  const auto hold = static_cast<std::size_t>(std::llround(options.quiet_hold_s / dt));
   const std::vector<Crossing> crossings = DwellCrossings(track.lane, std::max<std::size_t>(dwell, 1));
   res.crossings = static_cast<int>(crossings.size());
   // Samples within the smoothing half window of a track end have a one-sided fit: a start or
@@ -181,10 +183,23 @@ DetectionResult DetectLaneChanges(const LateralTrack& track, const LaneChangeDet
     const std::size_t hi_bound = std::min<std::size_t>(k + 1 < crossings.size() ? crossings[k + 1].index : n - 1,
                                                        std::min(n - 1, c.index + half));
     auto slow = [&](std::size_t i) { return dir * res.vy_mps[i] <= options.lateral_speed_threshold_mps; };
+    // A start (end) is a slow sample that stays slow for quiet_hold_s before (after) it: a
+    // pause of the lateral motion shorter than that (NGSIM has them, e.g. where trajectories
+    // of two cameras are joined) does not split a change.
+    auto quiet_before = [&](std::size_t i) {
+      for (std::size_t j = 0; j <= hold; ++j)
+        if (j > i || !slow(i - j)) return j > i;
+      return true;
+    };
+    auto quiet_after = [&](std::size_t i) {
+      for (std::size_t j = 0; j <= hold; ++j)
+        if (i + j >= n || !slow(i + j)) return i + j >= n;
+      return true;
+    };
     std::size_t s = c.index;
-    while (s > lo_bound && !slow(s)) --s;
+    while (s > lo_bound && !(slow(s) && quiet_before(s))) --s;
     std::size_t e = c.index;
-    while (e < hi_bound && !slow(e)) ++e;
+    while (e < hi_bound && !(slow(e) && quiet_after(e))) ++e;
     HumanLaneChange h;
     h.start_bounded = !slow(s);
     h.end_bounded = !slow(e);

@@ -7,7 +7,7 @@
 
 namespace safelane {
 
-double Quantile(std::vector<double> values, double q) {
+double SampleQuantile(std::vector<double> values, double q) {
   values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }), values.end());
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::sort(values.begin(), values.end());
@@ -50,7 +50,7 @@ double Get(const nlohmann::json& j, const char* object, const char* field, std::
   return v.get<double>();
 }
 
-nlohmann::json Stat(const std::vector<double>& v) { return {{"median", Num(Quantile(v, 0.5))}, {"p95", Num(Quantile(v, 0.95))}}; }
+nlohmann::json Stat(const std::vector<double>& v) { return {{"median", Num(SampleQuantile(v, 0.5))}, {"p95", Num(SampleQuantile(v, 0.95))}}; }
 
 }  // namespace
 
@@ -76,14 +76,16 @@ nlohmann::json LaneChangeRecordJson(const HumanLaneChange& h, const PlannedCompa
                       {"leader_constrained", c.leader_constrained},
                       {"gap_rejected_with_leader", c.gap_rejected_with_leader},
                       {"planned", c.planned ? Comfort(c.plan) : nlohmann::json(nullptr)},
-                      {"tracking", nullptr}};
+                      {"tracking", nullptr},
+                      {"tracked", nullptr}};
   if (c.tracked) {
     const TrackingError& t = c.tracking;
     j["tracking"] = {{"lateral_rms_m", t.lateral_rms_m},     {"lateral_max_m", t.lateral_max_m},
                      {"heading_rms_rad", t.heading_rms_rad}, {"heading_max_rad", t.heading_max_rad},
                      {"steps", t.steps},                     {"mpc_not_solved", t.mpc_not_solved},
                      {"mpc_fallbacks", t.mpc_fallbacks},     {"peak_lat_acc_mps2", t.peak_lat_acc_mps2},
-                     {"mean_solve_ms", t.mean_solve_ms}};
+                     {"mean_solve_ms", t.mean_solve_ms},     {"first_failure", t.first_failure}};
+    j["tracked"] = Comfort(c.tracked_comfort);
   }
   if (with_paths)
     j["paths"] = {{"human", Path(c.human_path)}, {"planned", Path(c.planned_path)}, {"simulated", Path(c.simulated_path)}};
@@ -92,7 +94,8 @@ nlohmann::json LaneChangeRecordJson(const HumanLaneChange& h, const PlannedCompa
 
 nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) {
   const char* fields[] = {"duration_s", "peak_lat_acc_mps2", "rms_lat_acc_mps2", "peak_lat_jerk_mps3"};
-  std::vector<double> hv[4], pv[4], rms, mx, hrms, hmax;
+  std::vector<double> hv[4], pv[4], tv[4], rms, mx, hrms, hmax;
+  int tracked_comfortable = 0;
   int planned = 0, tracked = 0, comfortable = 0, lower_acc = 0, lower_jerk = 0, faster = 0, rejected = 0,
       with_leader = 0, not_solved = 0, steps = 0;
   for (std::size_t i = 0; i < records.size(); ++i) {
@@ -120,13 +123,19 @@ nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) 
       hrms.push_back(Get(r, "tracking", "heading_rms_rad", i));
       hmax.push_back(Get(r, "tracking", "heading_max_rad", i));
       not_solved += static_cast<int>(Get(r, "tracking", "mpc_not_solved", i));
+      if (r.contains("tracked") && r["tracked"].is_object()) {
+        double t[4];
+        for (int k = 0; k < 4; ++k) tv[k].push_back(t[k] = Get(r, "tracked", fields[k], i));
+        if (t[1] < h[1] && t[3] < h[3]) ++tracked_comfortable;
+      }
       steps += static_cast<int>(Get(r, "tracking", "steps", i));
     }
   }
-  nlohmann::json human = nlohmann::json::object(), plan = nlohmann::json::object();
+  nlohmann::json human = nlohmann::json::object(), plan = nlohmann::json::object(), trk = nlohmann::json::object();
   for (int k = 0; k < 4; ++k) {
     human[fields[k]] = Stat(hv[k]);
     plan[fields[k]] = Stat(pv[k]);
+    trk[fields[k]] = Stat(tv[k]);
   }
   const double n = planned;
   auto frac = [&](int c) { return planned > 0 ? nlohmann::json(c / n) : nlohmann::json(nullptr); };
@@ -138,6 +147,9 @@ nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) 
           {"gap_rejected_with_leader_count", rejected},
           {"human", human},
           {"planned", plan},
+          {"tracked", trk},
+          {"tracked_more_comfortable_fraction",
+           tv[0].empty() ? nlohmann::json(nullptr) : nlohmann::json(tracked_comfortable / static_cast<double>(tv[0].size()))},
           {"tracking_error_m", {{"rms", Stat(rms)}, {"max", Stat(mx)}}},
           {"tracking_error_heading_rad", {{"rms", Stat(hrms)}, {"max", Stat(hmax)}}},
           {"tracking_rms_below_0_2_m_fraction", tracked > 0 ? nlohmann::json(tracked_below / tracked) : nlohmann::json(nullptr)},

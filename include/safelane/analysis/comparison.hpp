@@ -28,7 +28,7 @@
 
 namespace safelane {
 
-struct ComparisonOptions {
+struct LaneChangeComparisonOptions {
   /// The planner: its defaults, except that the change starts now (max_start_delay_s = 0).
   LaneChangePlannerParameters planner = DefaultComparisonPlanner();
   /// The MPC: the closed loop's settings (iteration limit, no CPU-time limit); road bounds are
@@ -41,9 +41,12 @@ struct ComparisonOptions {
   double comfort_sample_step_s = 0.01;  ///< sampling of the planned path's y_tt, y_ttt
   double leader_length_m = 4.508;    ///< the leader's length when the data has none (BMW 320i as a typical car)
   bool closed_loop = true;           ///< false: plan only (no MPC)
+  /// Smoothing of the simulated vehicle's y(t) for its comfort figures: set it to the
+  /// detector's, so the simulated and the human change are measured the same way.
+  SavitzkyGolayOptions smoothing;
   void Validate(const std::string& prefix = "comparison") const;
   static LaneChangePlannerParameters DefaultComparisonPlanner();
-  ComparisonOptions();
+  LaneChangeComparisonOptions();
 };
 
 struct ComfortFigures {
@@ -62,6 +65,7 @@ struct TrackingError {
   bool plant_ok = true;       ///< CVODE never failed
   double peak_lat_acc_mps2 = 0.0;  ///< of the simulated vehicle (road frame, differences of dY/dt)
   double mean_solve_ms = 0.0;
+  std::string first_failure;  ///< status and message of the first solve that did not succeed
 };
 
 /// One sample of the overlay figures (local frame: x from the human's start).
@@ -79,13 +83,17 @@ struct PlannedComparison {
   ComfortFigures plan;
   bool tracked = false;
   TrackingError tracking;
+  /// The simulated vehicle's y(t) (10 Hz) measured like the human's (Savitzky-Golay with
+  /// `smoothing`) over the planned [start, end]: what a passenger of the tracked plan feels,
+  /// including the jerk at the cubic's ends that the analytic plan figures leave out.
+  ComfortFigures tracked_comfort;
   std::vector<ComparisonSample> human_path, planned_path, simulated_path;  ///< for plots
 };
 
 /// Plans (and tracks) the change `h` of `track`. Never throws for planner or solver outcomes
 /// (statuses); throws InvalidParameter on invalid options.
 PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h,
-                                 const ComparisonOptions& options = {});
+                                 const LaneChangeComparisonOptions& options = {});
 
 /// The comfort figures of an accepted plan over [start, end] of its cubic (analytic y_tt and
 /// y_ttt of the reference, sampled every `step_s`; the steps of y_tt at the two ends of the

@@ -17,9 +17,11 @@
 //     before it and stays at least min_dwell_s in the new lane after it (jitter on a lane line
 //     is not a change); the crossing time is the first sample in the new lane;
 //  3. the start is the last sample before the crossing where the smoothed lateral velocity,
-//     signed in the direction of the change, is at or below lateral_speed_threshold_mps; the
-//     end the first such sample after it; both are bounded by max_half_window_s around the
-//     crossing and by the neighbouring changes' crossings;
+//     signed in the direction of the change, is at or below lateral_speed_threshold_mps and
+//     stays there for quiet_hold_s before it; the end the first such sample after the crossing
+//     that stays slow for quiet_hold_s after it (so a short pause of the lateral motion does not
+//     split a change); both are bounded by max_half_window_s around the crossing and by the
+//     neighbouring changes' crossings;
 //  4. a change whose window touches the first or last samples of the track (where the start
 //     or end may be missing) or whose lateral displacement is below
 //     min_lateral_displacement_m is dropped (counted in the report).
@@ -68,6 +70,7 @@ struct LaneChangeDetectorOptions {
   double lateral_speed_threshold_mps = 0.15; ///< start/end: |v_y| falls to this (project choice)
   double min_dwell_s = 1.0;                  ///< in the old lane before and the new lane after (as the subset README counts)
   double max_half_window_s = 8.0;            ///< start >= crossing - this, end <= crossing + this
+  double quiet_hold_s = 1.0;                 ///< start/end: slow for this long before/after (project choice)
   double min_lateral_displacement_m = 1.5;   ///< below: not a lane change (drift on a lane line)
   double leader_speed_window_s = 1.0;        ///< leader speed from d(gap)/dt over +- this around the start
   void Validate(const std::string& prefix = "detector") const;

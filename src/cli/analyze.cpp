@@ -1,0 +1,440 @@
+// `safelane analyze lane-changes` and `safelane analyze gap-sweep` (docs/lane-change-analysis.md).
+//
+// lane-changes: detects every human lane change of an NGSIM data set (the metric per-vehicle
+// subset directory, or the official export CSV), re-plans each with the toolkit's planner from
+// the human's start state, tracks the plan with the MPC on the CVODE plant, prints a table and
+// writes JSON {"lane_changes", "human", "planned", "tracking_error_m", fractions, "records",
+// provenance}; figures (distributions, overlaid examples) by scripts/plot_analysis.py.
+// Tracks are processed in worker processes (--jobs; Ipopt is not thread-safe), results merged
+// in track order, so the output does not depend on --jobs.
+//
+// gap-sweep: target-lane lead / lag gap and current-lane leader gap x relative speed; JSON with
+// one cell per case and heat maps.
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "safelane/analysis/comparison.hpp"
+#include "safelane/analysis/gap_sweep.hpp"
+#include "safelane/analysis/lane_change_detection.hpp"
+#include "safelane/analysis/report.hpp"
+#include "safelane/core/error.hpp"
+#include "safelane/core/io.hpp"
+#include "safelane/core/version.hpp"
+#include "safelane/prediction/ngsim.hpp"
+
+namespace safelane::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LaneChangeOptions {
+  std::string data;
+  std::string json_path;
+  std::string out_dir;
+  int jobs = 1;
+  int max_tracks = 0;        ///< 0 = all
+  int examples = 6;          ///< records that keep their sampled paths (for the overlay figure)
+  double smoothing_window_s = 2.1;
+  int smoothing_order = 3;
+  double threshold_mps = 0.15;
+  bool closed_loop = true;
+  bool plot = true;
+  bool quiet = false;
+};
+
+struct GapSweepCliOptions {
+  std::string json_path;
+  std::string out_dir;
+  double ego_speed_mps = 25.0;
+  std::vector<double> gaps_m;
+  std::vector<double> relative_speeds_mps;
+  std::vector<std::string> sweeps;
+  bool plot = true;
+  bool quiet = false;
+};
+
+nlohmann::json Provenance() {
+  const BuildInfo& b = GetBuildInfo();
+  return {{"commit", b.commit},
+          {"machine", MachineDescription()},
+          {"versions",
+           {{"safelane", b.version}, {"compiler", b.compiler}, {"build_type", b.build_type}, {"ipopt", b.ipopt_version},
+            {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version}, {"eigen", b.eigen_version}}}};
+}
+
+// The plotting script: $SAFELANE_SOURCE_DIR/scripts, then the source tree above an in-tree
+// build folder (<src>/<build>/bin/safelane), then ./scripts.
+std::string FindPlotScript() {
+  std::vector<fs::path> candidates;
+  if (const char* s = std::getenv("SAFELANE_SOURCE_DIR"); s && *s) candidates.push_back(fs::path(s) / "scripts/plot_analysis.py");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path().parent_path() / "scripts/plot_analysis.py");
+  candidates.push_back(fs::path("scripts/plot_analysis.py"));
+  for (const fs::path& p : candidates)
+    if (fs::is_regular_file(p, ec)) return p.string();
+  return "";
+}
+
+std::string Quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+void Plot(const std::string& kind, const std::string& json_path, const std::string& out_dir, bool quiet) {
+  const std::string script = FindPlotScript();
+  if (script.empty()) {
+    std::cerr << "safelane: scripts/plot_analysis.py not found (set SAFELANE_SOURCE_DIR): no figures\n";
+    return;
+  }
+  const std::string cmd = "/usr/bin/python3 " + Quote(script) + " " + kind + " " + Quote(json_path) + " --out " + Quote(out_dir);
+  if (!quiet) std::cout << "plotting: " << cmd << "\n";
+  std::fflush(nullptr);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) std::cerr << "safelane: plotting failed (status " << rc << "); the JSON is complete\n";
+}
+
+std::string OutDir(const std::string& out_dir, const std::string& json_path) {
+  if (!out_dir.empty()) return out_dir;
+  const fs::path parent = fs::path(json_path).parent_path();
+  return parent.empty() ? std::string(".") : parent.string();
+}
+
+std::vector<NgsimTrack> ReadData(const std::string& data) {
+  std::error_code ec;
+  if (fs::is_regular_file(data, ec)) return ReadOfficialTracks(data);
+  if (!fs::is_directory(data, ec)) throw InputError(data, 0, "no such file or directory");
+  const fs::path tracks = fs::path(data) / "tracks";
+  return ReadSubsetDirectory(fs::is_directory(tracks, ec) ? tracks.string() : data);
+}
+
+// One track: its changes as records (with paths), and the detector's counts. One JSON line.
+nlohmann::json AnalyseTrack(std::size_t index, const NgsimTrack& t, const LaneChangeDetectorOptions& det,
+                            const LaneChangeComparisonOptions& cmp) {
+  nlohmann::json out = {{"track", index}, {"vehicle_id", t.vehicle_id}};
+  try {
+    const LateralTrack lt = ToLateralTrack(t);
+    const DetectionResult d = DetectLaneChanges(lt, det);
+    out["crossings"] = d.crossings;
+    out["dropped_at_track_end"] = d.dropped_at_track_end;
+    out["dropped_small"] = d.dropped_small;
+    nlohmann::json recs = nlohmann::json::array();
+    for (const HumanLaneChange& h : d.changes) recs.push_back(LaneChangeRecordJson(h, ComparePlanned(lt, h, cmp), true));
+    out["records"] = std::move(recs);
+  } catch (const std::exception& e) {
+    out["error"] = e.what();
+  }
+  return out;
+}
+
+std::map<std::size_t, nlohmann::json> RunWorkers(const std::vector<NgsimTrack>& tracks, int jobs,
+                                                 const LaneChangeDetectorOptions& det, const LaneChangeComparisonOptions& cmp,
+                                                 bool progress) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> fds;
+  std::vector<pid_t> pids;
+  std::fflush(nullptr);
+  const std::size_t n = tracks.size();
+  for (int w = 0; w < jobs; ++w) {
+    int p[2];
+    if (pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+    if (pid == 0) {
+      close(p[0]);
+      for (std::size_t i = static_cast<std::size_t>(w); i < n; i += static_cast<std::size_t>(jobs)) {
+        const std::string line = AnalyseTrack(i, tracks[i], det, cmp).dump() + "\n";
+        for (std::size_t off = 0; off < line.size();) {
+          const ssize_t k = write(p[1], line.data() + off, line.size() - off);
+          if (k <= 0) _exit(3);
+          off += static_cast<std::size_t>(k);
+        }
+      }
+      close(p[1]);
+      _exit(0);
+    }
+    close(p[1]);
+    fds.push_back(p[0]);
+    pids.push_back(pid);
+  }
+  std::map<std::size_t, nlohmann::json> done;
+  std::vector<std::string> partial(fds.size());
+  std::vector<bool> open(fds.size(), true);
+  for (int alive = static_cast<int>(fds.size()); alive > 0;) {
+    std::vector<pollfd> pfd;
+    std::vector<std::size_t> which;
+    for (std::size_t i = 0; i < fds.size(); ++i)
+      if (open[i]) {
+        pfd.push_back({fds[i], POLLIN, 0});
+        which.push_back(i);
+      }
+    if (poll(pfd.data(), pfd.size(), -1) < 0 && errno != EINTR) throw std::runtime_error("poll failed");
+    for (std::size_t k = 0; k < pfd.size(); ++k) {
+      if (!(pfd[k].revents & (POLLIN | POLLHUP))) continue;
+      char buf[65536];
+      const ssize_t r = read(pfd[k].fd, buf, sizeof buf);
+      const std::size_t i = which[k];
+      if (r <= 0) {
+        open[i] = false;
+        close(fds[i]);
+        --alive;
+        continue;
+      }
+      partial[i].append(buf, static_cast<std::size_t>(r));
+      for (std::size_t nl; (nl = partial[i].find('\n')) != std::string::npos;) {
+        nlohmann::json j = nlohmann::json::parse(partial[i].substr(0, nl));
+        partial[i].erase(0, nl + 1);
+        const std::size_t idx = j["track"].get<std::size_t>();
+        done[idx] = std::move(j);
+        if (progress) {
+          const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          std::fprintf(stderr, "\r%zu/%zu tracks, %.0f s elapsed   ", done.size(), n, el);
+        }
+      }
+    }
+  }
+  if (progress) std::fprintf(stderr, "\n");
+  for (pid_t pid : pids) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+      throw std::runtime_error("a worker process failed (status " + std::to_string(status) + ")");
+  }
+  if (done.size() != n)
+    throw std::runtime_error("only " + std::to_string(done.size()) + " of " + std::to_string(n) + " tracks reported");
+  return done;
+}
+
+std::string Fmt(const nlohmann::json& v, int prec = 2) {
+  if (!v.is_number()) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(prec) << v.get<double>();
+  return os.str();
+}
+
+void PrintSummary(const nlohmann::json& s) {
+  std::cout << "lane changes: " << s["lane_changes"] << " detected, " << s["planned_count"] << " planned ("
+            << s["gap_rejected_with_leader_count"] << " rejected with the recorded leader and re-planned without), "
+            << s["tracked_count"] << " tracked\n";
+  std::cout << std::left << std::setw(9) << "" << std::right;
+  for (const char* h : {"duration_s", "peak_lat_acc", "rms_lat_acc", "peak_lat_jerk"}) std::cout << std::setw(20) << h;
+  std::cout << "\n" << std::left << std::setw(9) << "" << std::right;
+  for (int k = 0; k < 4; ++k) std::cout << std::setw(20) << "median / p95";
+  std::cout << "\n";
+  for (const char* who : {"human", "planned", "tracked"}) {
+    std::cout << std::left << std::setw(9) << who << std::right;
+    for (const char* f : {"duration_s", "peak_lat_acc_mps2", "rms_lat_acc_mps2", "peak_lat_jerk_mps3"})
+      std::cout << std::setw(20) << (Fmt(s[who][f]["median"]) + " / " + Fmt(s[who][f]["p95"]));
+    std::cout << "\n";
+  }
+  const nlohmann::json& te = s["tracking_error_m"];
+  std::cout << "tracking error lateral: RMS median " << Fmt(te["rms"]["median"], 3) << " m, p95 " << Fmt(te["rms"]["p95"], 3)
+            << " m; max median " << Fmt(te["max"]["median"], 3) << " m, p95 " << Fmt(te["max"]["p95"], 3)
+            << " m; heading RMS median " << Fmt(s["tracking_error_heading_rad"]["rms"]["median"], 4) << " rad\n";
+  std::cout << "planned more comfortable (lower peak lat. acc. and jerk): " << Fmt(s["planned_more_comfortable_fraction"], 3)
+            << "  (acc " << Fmt(s["planned_lower_peak_lat_acc_fraction"], 3) << ", jerk "
+            << Fmt(s["planned_lower_peak_lat_jerk_fraction"], 3) << ")  planned faster: " << Fmt(s["planned_faster_fraction"], 3)
+            << "\ntracked (simulated vehicle measured like the human) more comfortable: "
+            << Fmt(s["tracked_more_comfortable_fraction"], 3) << "\n";
+}
+
+int RunLaneChanges(const LaneChangeOptions& o) {
+  if (o.jobs < 1 || o.jobs > 64) throw InvalidParameter("--jobs", "must be in [1, 64]");
+  if (o.max_tracks < 0) throw InvalidParameter("--max-tracks", "must be >= 0");
+  if (o.examples < 0) throw InvalidParameter("--examples", "must be >= 0");
+  LaneChangeDetectorOptions det;
+  det.smoothing.half_window = static_cast<int>(std::lround(0.5 * (o.smoothing_window_s / 0.1 - 1.0)));
+  det.smoothing.order = o.smoothing_order;
+  det.lateral_speed_threshold_mps = o.threshold_mps;
+  det.Validate("--smoothing-window-s/--smoothing-order/--threshold-mps");
+  LaneChangeComparisonOptions cmp;
+  cmp.closed_loop = o.closed_loop;
+  cmp.smoothing = det.smoothing;
+  cmp.Validate();
+
+  std::vector<NgsimTrack> tracks = ReadData(o.data);
+  if (o.max_tracks > 0 && static_cast<std::size_t>(o.max_tracks) < tracks.size()) tracks.resize(static_cast<std::size_t>(o.max_tracks));
+  const auto t0 = std::chrono::steady_clock::now();
+  const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(tracks.size())));
+  const std::map<std::size_t, nlohmann::json> done =
+      tracks.empty() ? std::map<std::size_t, nlohmann::json>{} : RunWorkers(tracks, jobs, det, cmp, !o.quiet && isatty(STDERR_FILENO));
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::vector<nlohmann::json> records;
+  nlohmann::json errors = nlohmann::json::array();
+  int crossings = 0, dropped_end = 0, dropped_small = 0;
+  for (const auto& [i, j] : done) {
+    if (j.contains("error")) {
+      errors.push_back({{"vehicle_id", j["vehicle_id"]}, {"error", j["error"]}});
+      continue;
+    }
+    crossings += j["crossings"].get<int>();
+    dropped_end += j["dropped_at_track_end"].get<int>();
+    dropped_small += j["dropped_small"].get<int>();
+    for (const nlohmann::json& r : j["records"]) records.push_back(r);
+  }
+  for (std::size_t k = static_cast<std::size_t>(o.examples); k < records.size(); ++k) records[k].erase("paths");
+
+  nlohmann::json out = SummariseLaneChanges(records);
+  out["tracks"] = tracks.size();
+  out["detector"] = {{"lane_crossings_after_dwell", crossings},
+                     {"dropped_at_track_end", dropped_end},
+                     {"dropped_small_displacement", dropped_small}};
+  out["errors"] = errors;
+  out["records"] = records;
+  const nlohmann::json prov = Provenance();
+  for (const auto& [k, v] : prov.items()) out[k] = v;
+  out["settings"] = {
+      {"data", o.data},
+      {"max_tracks", o.max_tracks},
+      {"jobs", jobs},
+      {"smoothing", {{"filter", "savitzky-golay"}, {"half_window", det.smoothing.half_window}, {"order", det.smoothing.order},
+                     {"window_s", 0.1 * (2 * det.smoothing.half_window + 1)}}},
+      {"lateral_speed_threshold_mps", det.lateral_speed_threshold_mps},
+      {"min_dwell_s", det.min_dwell_s},
+      {"max_half_window_s", det.max_half_window_s},
+      {"min_lateral_displacement_m", det.min_lateral_displacement_m},
+      {"planner", {{"max_start_delay_s", cmp.planner.max_start_delay_s}, {"min_duration_s", cmp.planner.min_duration_s},
+                   {"max_duration_s", cmp.planner.max_duration_s}, {"max_lateral_accel_mps2", cmp.planner.max_lateral_accel_mps2},
+                   {"w_acc", cmp.planner.weights.lateral_accel_s3pm2}, {"w_jerk", cmp.planner.weights.lateral_jerk_s5pm2},
+                   {"w_time", cmp.planner.weights.time_1ps}, {"algorithm", ToString(cmp.planner.algorithm)}}},
+      {"closed_loop", o.closed_loop},
+      {"mpc", {{"horizon_steps", cmp.mpc.horizon_steps}, {"step_s", cmp.mpc.step_s}, {"max_iter", cmp.mpc.ipopt.max_iter}}},
+      {"plant", {{"period_s", cmp.plant.period_s}, {"vehicle", "bmw320i"}}},
+      {"seed", nullptr}};
+  out["wall_time_s"] = wall_s;
+  WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(1) << '\n'; });
+  if (!o.quiet) {
+    PrintSummary(out);
+    std::cout << "wrote " << o.json_path << " (" << tracks.size() << " tracks, " << std::fixed << std::setprecision(1)
+              << wall_s << " s with " << jobs << " worker process(es))\n";
+  }
+  if (!errors.empty()) std::cerr << "safelane: " << errors.size() << " track(s) failed, listed under \"errors\"\n";
+  if (o.plot) Plot("lane-changes", o.json_path, OutDir(o.out_dir, o.json_path), o.quiet);
+  return errors.empty() ? kExitOk : kExitFailure;
+}
+
+nlohmann::json CellJson(const GapSweepCell& c) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"sweep", c.sweep},
+          {"gap_m", c.gap_m},
+          {"relative_speed_mps", c.relative_speed_mps},
+          {"accepted", c.accepted},
+          {"status", c.status},
+          {"start_delay_s", num(c.start_delay_s)},
+          {"duration_s", num(c.duration_s)},
+          {"time_to_complete_s", num(c.time_to_complete_s)},
+          {"peak_lat_acc_mps2", num(c.peak_lat_acc_mps2)},
+          {"max_rai_gap", num(c.max_rai_gap)},
+          {"max_rai_field", num(c.max_rai_field)},
+          {"min_safety_margin_m", num(c.min_safety_margin_m)}};
+}
+
+int RunGapSweepCli(const GapSweepCliOptions& o) {
+  GapSweepOptions g;
+  g.base.ego_speed_mps = o.ego_speed_mps;
+  if (!o.gaps_m.empty()) g.gaps_m = o.gaps_m;
+  if (!o.relative_speeds_mps.empty()) g.relative_speeds_mps = o.relative_speeds_mps;
+  if (!o.sweeps.empty()) g.sweeps = o.sweeps;
+  g.Validate("gap-sweep");
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<GapSweepCell> cells = RunGapSweep(g);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json out = Provenance();
+  auto veh = [](const SweepVehicle& v) {
+    return nlohmann::json{{"present", v.present}, {"gap_m", v.gap_m}, {"relative_speed_mps", v.relative_speed_mps}};
+  };
+  out["settings"] = {{"ego_speed_mps", g.base.ego_speed_mps},
+                     {"base", {{"lead", veh(g.base.lead)}, {"lag", veh(g.base.lag)}, {"leader", veh(g.base.leader)}}},
+                     {"gaps_m", g.gaps_m},
+                     {"relative_speeds_mps", g.relative_speeds_mps},
+                     {"sweeps", g.sweeps},
+                     {"highway", "3 lanes x 3.75 m, ego lane 2 -> 3"},
+                     {"planner", {{"max_start_delay_s", g.planner.max_start_delay_s}, {"max_duration_s", g.planner.max_duration_s},
+                                  {"safety_buffer_m", g.planner.safety_buffer_m}}},
+                     {"seed", nullptr}};
+  nlohmann::json arr = nlohmann::json::array();
+  int accepted = 0;
+  for (const GapSweepCell& c : cells) {
+    arr.push_back(CellJson(c));
+    accepted += c.accepted ? 1 : 0;
+  }
+  out["cells"] = arr;
+  out["accepted_count"] = accepted;
+  out["wall_time_s"] = wall_s;
+  WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(1) << '\n'; });
+  if (!o.quiet) {
+    for (const std::string& sweep : g.sweeps) {
+      std::cout << "sweep " << sweep << ": accepted (A) / rejected (.) ; rows: relative speed m/s, columns: gap m\n      ";
+      std::vector<double> gaps = g.gaps_m;
+      std::sort(gaps.begin(), gaps.end());
+      for (double gp : gaps) std::cout << std::setw(5) << gp;
+      std::cout << "\n";
+      for (double dv : g.relative_speeds_mps) {
+        std::cout << std::setw(6) << dv;
+        for (const GapSweepCell& c : cells)
+          if (c.sweep == sweep && c.relative_speed_mps == dv) std::cout << std::setw(5) << (c.accepted ? "A" : ".");
+        std::cout << "\n";
+      }
+    }
+    std::cout << "wrote " << o.json_path << " (" << cells.size() << " cells, " << accepted << " accepted, " << std::fixed
+              << std::setprecision(1) << wall_s << " s)\n";
+  }
+  if (o.plot) Plot("gap-sweep", o.json_path, OutDir(o.out_dir, o.json_path), o.quiet);
+  return kExitOk;
+}
+
+}  // namespace
+
+static const SubcommandRegistrar kAnalyzeLaneChanges("analyze lane-changes", [](CLI::App& app, Runner& run) {
+  CLI::App* analyze = GetOrAddSubcommand(app, "analyze", "Planned lane changes against real drivers; gap sweeps");
+  auto o = std::make_shared<LaneChangeOptions>();
+  CLI::App* sub = analyze->add_subcommand(
+      "lane-changes", "Detect the human lane changes of an NGSIM data set, re-plan and track each, compare");
+  sub->add_option("--data", o->data, "NGSIM subset directory (with tracks/ or the CSVs) or official export CSV")->required();
+  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required();
+  sub->add_option("--out", o->out_dir, "Folder for the figures (default: beside the JSON)");
+  sub->add_option("--jobs", o->jobs, "Worker processes")->capture_default_str();
+  sub->add_option("--max-tracks", o->max_tracks, "Only the first N tracks (0 = all)")->capture_default_str();
+  sub->add_option("--examples", o->examples, "Changes that keep their sampled paths in the JSON")->capture_default_str();
+  sub->add_option("--smoothing-window-s", o->smoothing_window_s, "Savitzky-Golay window length")->capture_default_str();
+  sub->add_option("--smoothing-order", o->smoothing_order, "Savitzky-Golay polynomial degree")->capture_default_str();
+  sub->add_option("--threshold-mps", o->threshold_mps, "Lateral speed that marks start and end")->capture_default_str();
+  sub->add_flag("!--no-closed-loop", o->closed_loop, "Plan only, no MPC tracking");
+  sub->add_flag("!--no-plot", o->plot, "Do not run scripts/plot_analysis.py");
+  sub->add_flag("--quiet", o->quiet, "No table");
+  sub->callback([o, &run] { run = [o] { return RunLaneChanges(*o); }; });
+});
+
+static const SubcommandRegistrar kAnalyzeGapSweep("analyze gap-sweep", [](CLI::App& app, Runner& run) {
+  CLI::App* analyze = GetOrAddSubcommand(app, "analyze", "Planned lane changes against real drivers; gap sweeps");
+  auto o = std::make_shared<GapSweepCliOptions>();
+  CLI::App* sub = analyze->add_subcommand("gap-sweep", "Lane-change planner over target-lane lead/lag and leader gaps x relative speeds");
+  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required();
+  sub->add_option("--out", o->out_dir, "Folder for the heat maps (default: beside the JSON)");
+  sub->add_option("--speed-mps", o->ego_speed_mps, "Ego speed")->capture_default_str();
+  sub->add_option("--gaps", o->gaps_m, "Gaps to sweep, m (bumper to bumper)")->delimiter(',');
+  sub->add_option("--relative-speeds", o->relative_speeds_mps, "Relative speeds to sweep, m/s (other - ego)")->delimiter(',');
+  sub->add_option("--sweeps", o->sweeps, "Which sweeps: lead, lag, leader")->delimiter(',');
+  sub->add_flag("!--no-plot", o->plot, "Do not run scripts/plot_analysis.py");
+  sub->add_flag("--quiet", o->quiet, "No table");
+  sub->callback([o, &run] { run = [o] { return RunGapSweepCli(*o); }; });
+});
+
+}  // namespace safelane::cli
