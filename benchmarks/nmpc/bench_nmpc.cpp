@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   int runs = 1, steps = 100, cold_repeats = 50;
   std::string warm_mode = "default";
   double wall_limit = 0.0, ws_mu = 0.0, ws_push = 0.0;
-  bool trace = false;
+  bool trace = false, ipopt_defaults = false;
   IpoptSettings extra;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
     else if (a == "--warm-start") warm_mode = next();  // default | primal | primal-dual
     else if (a == "--wall-limit") wall_limit = std::atof(next().c_str());
     else if (a == "--trace") trace = true;
+    else if (a == "--ipopt-defaults") ipopt_defaults = true;
     else if (a == "--ws-mu") ws_mu = std::atof(next().c_str());
     else if (a == "--ws-push") ws_push = std::atof(next().c_str());
     else if (a == "--ipopt") {
@@ -71,19 +72,19 @@ int main(int argc, char** argv) {
     for (const char* which : {"reference", "default"}) {
       if (only != "all" && only != which) continue;
       MpcScenario sc = std::string(which) == "reference" ? NmpcReferenceScenario() : NmpcDefaultScenario();
-      if (warm_mode != "default") sc.settings.ipopt.warm_start_multipliers = warm_mode == "primal-dual";
-      if (wall_limit > 0.0) sc.settings.ipopt.max_wall_time_s = wall_limit;
-      if (ws_mu > 0.0) sc.settings.ipopt.warm_start_mu_init = ws_mu;
-      if (ws_push > 0.0) {
-        sc.settings.ipopt.warm_start_bound_push = ws_push;
-        sc.settings.ipopt.warm_start_bound_frac = ws_push;
-        sc.settings.ipopt.warm_start_mult_bound_push = ws_push;
+      for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
+        IpoptSettings& ip = settings->ipopt;
+        if (warm_mode != "default") ip.warm_start_multipliers = warm_mode == "primal-dual";
+        if (wall_limit > 0.0) ip.max_wall_time_s = wall_limit;
+        if (ws_mu > 0.0) ip.warm_start_mu_init = ws_mu;
+        if (ws_push > 0.0) ip.warm_start_bound_push = ip.warm_start_bound_frac = ip.warm_start_mult_bound_push = ws_push;
+        if (ipopt_defaults) ip.UseIpoptDefaults();
+        for (const auto& o : extra.integer_options) ip.integer_options.push_back(o);
+        for (const auto& o : extra.numeric_options) ip.numeric_options.push_back(o);
+        for (const auto& o : extra.string_options) ip.string_options.push_back(o);
       }
-      for (const auto& o : extra.integer_options) sc.settings.ipopt.integer_options.push_back(o);
-      for (const auto& o : extra.numeric_options) sc.settings.ipopt.numeric_options.push_back(o);
-      for (const auto& o : extra.string_options) sc.settings.ipopt.string_options.push_back(o);
       if (trace) {  // one line per warm closed-loop step
-        auto mpc = MakeMpc(sc);
+        auto mpc = MakeMpc(sc, sc.closed_loop_settings);
         for (const ClosedLoopStep& st : RunClosedLoop(sc, *mpc, steps, MpcStart::kWarm))
           std::cout << "t " << st.t_s << " it " << st.stats.iterations << " " << ToString(st.stats.status) << " "
                     << st.stats.ipopt_status_name << " fb " << ToString(st.stats.fallback) << " mult "

@@ -28,6 +28,7 @@ struct NmpcBenchOptions {
   std::string warm_start = "default";  ///< default (each problem's own) | primal | primal-dual
   bool quiet = false;
   std::vector<std::string> ipopt_options;  ///< name=value, applied to both problems
+  bool ipopt_defaults = false;             ///< Ipopt's own values for the options the toolkit tunes
   std::shared_ptr<ConfigState> config;
   nlohmann::json ipopt_overrides = nlohmann::json::object();  ///< --config's ipopt section, as given
 };
@@ -95,12 +96,16 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   if (o.only == "all" || o.only == "reference") scenarios.push_back(NmpcReferenceScenario());
   if (o.only == "all" || o.only == "default") scenarios.push_back(NmpcDefaultScenario());
   for (MpcScenario& sc : scenarios) {
-    if (!o.ipopt_overrides.empty()) {
-      ConfigFile overrides{o.config->path, {{"ipopt", o.ipopt_overrides}}};
-      LoadConfigSection(overrides, "ipopt", sc.settings.ipopt);  // only the keys the file gives
+    for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
+      IpoptSettings& ip = settings->ipopt;
+      if (!o.ipopt_overrides.empty()) {
+        ConfigFile overrides{o.config->path, {{"ipopt", o.ipopt_overrides}}};
+        LoadConfigSection(overrides, "ipopt", ip);  // only the keys the file gives
+      }
+      if (o.warm_start != "default") ip.warm_start_multipliers = o.warm_start == "primal-dual";
+      if (o.ipopt_defaults) ip.UseIpoptDefaults();
+      for (const std::string& spec : o.ipopt_options) ApplyIpoptOption(spec, ip);
     }
-    if (o.warm_start != "default") sc.settings.ipopt.warm_start_multipliers = o.warm_start == "primal-dual";
-    for (const std::string& spec : o.ipopt_options) ApplyIpoptOption(spec, sc.settings.ipopt);
     const MpcBenchmarkCases c = RunMpcBenchmark(sc, o.steps, o.cold_repeats);
     if (!o.quiet) Print(sc.name, c);
     out[sc.name] = {{"cold", ToJson(c.cold)},
@@ -109,6 +114,7 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
                     {"model", sc.dynamic_model ? "dynamic_bicycle" : "kinematic_bicycle"},
                     {"obstacles", sc.obstacles.size()},
                     {"mpc_settings", ConfigToJson(sc.settings)},
+                    {"closed_loop_mpc_settings", ConfigToJson(sc.closed_loop_settings)},
                     {"final_state_closed_loop_warm",
                      std::vector<double>(c.final_state_warm.data(), c.final_state_warm.data() + c.final_state_warm.size())}};
   }
@@ -119,7 +125,7 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
                      {"build_type", b.build_type}, {"eigen", b.eigen_version}};
   out["settings"] = {{"closed_loop_steps", o.steps}, {"cold_repeats", o.cold_repeats},
                      {"warm_start", o.warm_start}, {"horizon_steps", 40}, {"step_s", 0.1},
-                     {"ipopt_options", o.ipopt_options}};
+                     {"ipopt_options", o.ipopt_options}, {"ipopt_defaults", o.ipopt_defaults}};
   // What --config set (each problem keeps its own Ipopt settings otherwise; the effective ones
   // are in <problem>.mpc_settings): rerun with --config <this file> and the same flags.
   out["config"] = {{"ipopt", o.ipopt_overrides}};
@@ -158,7 +164,9 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
                   "Warm start: each problem's default (reference: primal, default problem: primal-dual), or force one")
       ->check(CLI::IsMember({"default", "primal", "primal-dual"}))
       ->capture_default_str();
-  sub->add_option("--ipopt", opts->ipopt_options, "Extra Ipopt option name=value (repeatable), e.g. mumps_pivot_order=0");
+  sub->add_option("--ipopt", opts->ipopt_options, "Extra Ipopt option name=value (repeatable), e.g. mumps_pivot_order=2");
+  sub->add_flag("--ipopt-defaults", opts->ipopt_defaults,
+                "Ipopt's own values for mumps_pivot_order, min_refinement_steps, constr_mult_init_max (for comparison)");
   AddVerbosityFlags(sub, opts->quiet);
   sub->footer(HelpFooter(
       "  safelane benchmark nmpc --json results/nmpc.json\n"

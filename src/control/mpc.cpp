@@ -122,6 +122,9 @@ class MpcCore final : public NonlinearMpc::Impl {
     SetInteger(app, "max_iter", o.max_iter);
     SetString(app, "mu_strategy", o.mu_strategy);
     SetInteger(app, "mumps_mem_percent", o.mumps_mem_percent);
+    SetInteger(app, "mumps_pivot_order", o.mumps_pivot_order);
+    SetInteger(app, "min_refinement_steps", o.min_refinement_steps);
+    SetNumeric(app, "constr_mult_init_max", o.constr_mult_init_max);
     for (const auto& [k, v] : o.string_options) SetString(app, k, v);
     for (const auto& [k, v] : o.numeric_options) SetNumeric(app, k, v);
     for (const auto& [k, v] : o.integer_options) SetInteger(app, k, v);

@@ -27,6 +27,7 @@ MpcScenario NmpcReferenceScenario() {
   s.dynamic_model = false;
   s.kinematic = KinematicBicycle(1.156, 1.423);
   s.settings = MpcSettings::ReferenceProblem();
+  s.closed_loop_settings = MpcSettings::ReferenceClosedLoop();
   s.x_init = Eigen::Vector4d(0.0, 0.0, 0.0, 25.0);
   s.reference = std::make_shared<ConstantLaneReference>(3.75, 25.0);
   s.obstacles = {ConstantSpeedTrack(1, 30.0, 3.75, 22.0), ConstantSpeedTrack(2, -25.0, 3.75, 27.0),
@@ -41,6 +42,7 @@ MpcScenario NmpcDefaultScenario() {
   const Highway road;  // three 3.75 m lanes, lane 2 centred on y = 0
   s.dynamic = DynamicBicycle(VehicleParameters::Bmw320i());
   s.settings = MpcSettings::DynamicDefault(road.RightEdgeY(), road.LeftEdgeY());
+  s.closed_loop_settings = s.settings;
   Eigen::VectorXd x(6);
   x << 0.0, 0.0, 0.0, 25.0, 0.0, 0.0;
   s.x_init = x;
@@ -54,9 +56,9 @@ MpcScenario NmpcDefaultScenario() {
   return s;
 }
 
-std::unique_ptr<NonlinearMpc> MakeMpc(const MpcScenario& scenario) {
-  if (scenario.dynamic_model) return std::make_unique<NonlinearMpc>(scenario.dynamic, scenario.settings);
-  return std::make_unique<NonlinearMpc>(scenario.kinematic, scenario.settings);
+std::unique_ptr<NonlinearMpc> MakeMpc(const MpcScenario& scenario, const MpcSettings& settings) {
+  if (scenario.dynamic_model) return std::make_unique<NonlinearMpc>(scenario.dynamic, settings);
+  return std::make_unique<NonlinearMpc>(scenario.kinematic, settings);
 }
 
 namespace {
@@ -149,6 +151,8 @@ MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& sc, int closed_loop_steps, 
     stats.push_back(mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold).stats);
   out.cold = SummariseSolves(stats);
   out.cold.cpu_ms_mean = 1e3 * double(std::clock() - c0) / CLOCKS_PER_SEC / std::max(1, cold_repeats);
+  mpc.reset();  // one Ipopt application at a time
+  mpc = MakeMpc(sc, sc.closed_loop_settings);
   for (const MpcStart start : {MpcStart::kWarm, MpcStart::kCold}) {
     c0 = std::clock();
     const std::vector<ClosedLoopStep> loop = RunClosedLoop(sc, *mpc, closed_loop_steps, start);

@@ -47,6 +47,15 @@ void IpoptSettings::Validate(const std::string& prefix) const {
   detail::RequirePositive(warm_start_mult_bound_push, prefix + ".warm_start_mult_bound_push");
   detail::RequirePositive(warm_start_mu_init, prefix + ".warm_start_mu_init");
   if (warm_start_max_iter < 1) throw InvalidParameter(prefix + ".warm_start_max_iter", "must be >= 1");
+  if (mumps_pivot_order < 0 || mumps_pivot_order > 7)
+    throw InvalidParameter(prefix + ".mumps_pivot_order", "must be in [0, 7] (MUMPS ICNTL(7))");
+  if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");
+  detail::RequireNonNegative(constr_mult_init_max, prefix + ".constr_mult_init_max");
+}
+void IpoptSettings::UseIpoptDefaults() {
+  mumps_pivot_order = 7;
+  min_refinement_steps = 1;
+  constr_mult_init_max = 1000.0;
 }
 
 void MpcSettings::Validate(const std::string& prefix) const {
@@ -81,6 +90,16 @@ MpcSettings MpcSettings::ReferenceProblem() {
   return s;
 }
 
+MpcSettings MpcSettings::ReferenceClosedLoop() {
+  MpcSettings s = ReferenceProblem();
+  // Measured on the reference closed loop (docs/mpc.md): with the shifted primal-dual warm start
+  // and adaptive mu the warm solves take 6 iterations (median) instead of 10 (primal warm start,
+  // monotone mu); the t0 solve is then 6 iterations instead of Ipopt's 8, so the cold reference
+  // check keeps ReferenceProblem().
+  s.ipopt.mu_strategy = "adaptive";
+  s.ipopt.warm_start_multipliers = true;
+  return s;
+}
 MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m) {
   MpcSettings s;
   const VehicleParameters v = VehicleParameters::Bmw320i();

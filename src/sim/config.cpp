@@ -270,6 +270,9 @@ void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("mu_strategy", s.mu_strategy);
   v("mu_init", s.mu_init);
   v("mumps_mem_percent", s.mumps_mem_percent);
+  v("mumps_pivot_order", s.mumps_pivot_order);
+  v("min_refinement_steps", s.min_refinement_steps);
+  v("constr_mult_init_max", s.constr_mult_init_max);
   v("print_level", s.print_level);
   v("warm_start_multipliers", s.warm_start_multipliers);
   v("warm_start_bound_push", s.warm_start_bound_push);

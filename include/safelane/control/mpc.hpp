@@ -82,9 +82,18 @@ struct IpoptSettings {
   /// 3.11's own max_cpu_time counts from the first solve of an application, so it cannot be
   /// combined with ReOptimizeTNLP); a solve stopped by it has status kTimeLimit.
   double max_wall_time_s = 1e6;
-  std::string mu_strategy = "monotone"; ///< "monotone" (Ipopt's default) or "adaptive"
+  /// "monotone" (Ipopt's default) or "adaptive"; fixed for the life of a controller (Ipopt's
+  /// ReOptimizeTNLP keeps the algorithm objects it built on the first solve).
+  std::string mu_strategy = "monotone";
   double mu_init = 0.1;                 ///< Ipopt's default
   int mumps_mem_percent = 5;            ///< Ipopt's default is 1000; 5 cuts wall time 1.5-1.9x (TOOLCHAIN.md)
+  /// The three below change how Ipopt gets to the solution, not the solution: on the reference
+  /// problem the cold solve still takes Ipopt's 8 iterations to J = 40.762838, with 48 % fewer
+  /// instructions per solve than with Ipopt's defaults (callgrind, docs/mpc.md). UseIpoptDefaults()
+  /// restores Ipopt's own values.
+  int mumps_pivot_order = 0;            ///< MUMPS ordering: 0 = AMD (Ipopt's default 7 = automatic picks AMF/METIS, 13 % more work on the banded KKT)
+  int min_refinement_steps = 0;         ///< iterative refinement only when the residual asks for it (Ipopt's default 1: one extra back-solve per iteration)
+  double constr_mult_init_max = 0.0;    ///< 0: constraint multipliers start at 0, no least-squares estimate (Ipopt's default 1000: one extra factorisation per solve)
   int print_level = 0;                  ///< Ipopt's print_level (0 = silent; the banner is off by sb=yes)
   /// Warm starts: pass the shifted multipliers too (warm_start_init_point=yes) with these pushes.
   bool warm_start_multipliers = false;
@@ -100,6 +109,8 @@ struct IpoptSettings {
   std::vector<std::pair<std::string, double>> numeric_options;
   std::vector<std::pair<std::string, int>> integer_options;
   void Validate(const std::string& prefix = "ipopt") const;
+  /// Ipopt's own defaults for mumps_pivot_order, min_refinement_steps, constr_mult_init_max.
+  void UseIpoptDefaults();
 };
 
 struct MpcSettings {
@@ -122,6 +133,9 @@ struct MpcSettings {
 
   /// The NMPC reference problem of NMPC-BENCHMARK.md (kinematic model, ellipses, hard).
   static MpcSettings ReferenceProblem();
+  /// The reference problem as a receding-horizon controller: primal-dual warm starts and
+  /// adaptive mu (the NLP is the same; the iterates on the way differ).
+  static MpcSettings ReferenceClosedLoop();
   /// The toolkit's default: dynamic bicycle limits of the BMW 320i, Gipps soft constraints,
   /// steering-rate and lateral-acceleration limits, road edges of `road_min_y_m`..`road_max_y_m`.
   static MpcSettings DynamicDefault(double road_min_y_m, double road_max_y_m);

@@ -21,7 +21,8 @@ struct MpcScenario {
   bool dynamic_model = false;  ///< DynamicBicycle (true) or KinematicBicycle (false)
   KinematicBicycle kinematic{1.156, 1.423};
   DynamicBicycle dynamic;
-  MpcSettings settings;
+  MpcSettings settings;                 ///< of the repeated t0 solves
+  MpcSettings closed_loop_settings;     ///< of the closed loops (warm and cold)
   double t0_s = 0.0;
   Eigen::VectorXd x_init;
   ControlInput u_prev;
@@ -36,8 +37,9 @@ VehicleTrack ConstantSpeedTrack(int id, double x0_m, double y_m, double speed_mp
 MpcScenario NmpcReferenceScenario();
 MpcScenario NmpcDefaultScenario();
 
-/// A controller for the scenario's model and settings.
-std::unique_ptr<NonlinearMpc> MakeMpc(const MpcScenario& scenario);
+/// A controller for the scenario's model and `settings`.
+std::unique_ptr<NonlinearMpc> MakeMpc(const MpcScenario& scenario, const MpcSettings& settings);
+inline std::unique_ptr<NonlinearMpc> MakeMpc(const MpcScenario& scenario) { return MakeMpc(scenario, scenario.settings); }
 
 struct ClosedLoopStep {
   double t_s = 0.0;
@@ -80,7 +82,8 @@ struct MpcBenchmarkCases {
   MpcRunSummary closed_loop_cold;
   Eigen::VectorXd final_state_warm;
 };
-/// Runs the three cases of the NMPC benchmark on one scenario with one controller.
+/// Runs the three cases of the NMPC benchmark on one scenario: the t0 solves with `settings`,
+/// the closed loops with `closed_loop_settings` (one controller each).
 MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& scenario, int closed_loop_steps, int cold_repeats);
 
 }  // namespace safelane
