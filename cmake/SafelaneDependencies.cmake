@@ -17,3 +17,13 @@ endif()
 find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 find_package(CLI11 2.1 REQUIRED CONFIG)
 find_package(Threads REQUIRED)
+
+# MPI mode of `benchmark closed-loop` (docs/scaling.md): Debian's OpenMPI (libopenmpi-dev,
+# openmpi-bin). ON by default when an MPI is found; OFF builds the same CLI without it. The
+# CXX component (the project has no C language) with the C API only: no MPI C++ bindings.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI QUIET COMPONENTS CXX)
+option(SAFELANE_WITH_MPI "Build the MPI mode of benchmark closed-loop (needs libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(SAFELANE_WITH_MPI AND NOT MPI_CXX_FOUND)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()

@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev                    # JSON, command line
   catch2 libbenchmark-dev                            # tests, benchmarks
   python3-matplotlib                                 # figures (/usr/bin/python3)
+  libopenmpi-dev openmpi-bin                         # MPI mode of benchmark closed-loop (optional at build time)
 )
 
 missing=()

@@ -2,7 +2,11 @@
 // runs the scenario sampled with seed + i under every variant; episodes are spread over worker
 // processes (Ipopt is not thread-safe, so parallel work is in processes), each streaming one
 // JSON line per finished episode to the parent, which orders them by episode index: the result
-// does not depend on --jobs.
+// does not depend on --jobs. With --json FILE the parent journals every finished episode in
+// FILE.partial.jsonl (--resume reruns only the missing ones) and writes FILE atomically once
+// the sweep is complete; --shard I/N runs one shard and writes a partial result for
+// `safelane merge`; under mpirun (a build with SAFELANE_WITH_MPI) the ranks share the episodes
+// and rank 0 writes the result (docs/scaling.md).
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,17 +15,26 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <functional>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
+
+#ifdef SAFELANE_WITH_MPI
+#include <mpi.h>
+#endif
 
 #include "cli/commands.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/sim/comparison.hpp"
+#include "safelane/sim/sweep.hpp"
 
 namespace safelane::cli {
 
@@ -36,36 +49,100 @@ struct ClosedLoopBenchOptions {
   std::string models = "sim";
   std::string variant = "all";
   bool quiet = false;
+  double duration_s = 0.0;      ///< > 0: episode duration instead of the scenario's [s]
+  std::string shard = "0/1";    ///< run shard I of N (episodes i with i mod N == I)
+  bool resume = false;          ///< continue from the journal FILE.partial.jsonl
+  int max_new_episodes = 0;     ///< > 0: stop after this many new episodes (the journal keeps them)
 };
 
-/// Metrics aggregated over episodes (docs/closed-loop.md).
-const std::vector<std::string>& AggregatedMetrics() {
-  static const std::vector<std::string> names = {
-      "max_rai_gap", "mean_rai_gap", "max_rai_field", "mean_rai_field", "max_rai_gap_predicted", "min_gap_m",
-      "min_ttc_s", "max_decel_mps2", "rms_jerk_mps3", "lane_change_completion_s", "mean_speed_mps",
-      "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks"};
-  return names;
+/// Launched by mpirun/mpiexec (OpenMPI, MPICH or a PMIx launcher) with more than one process?
+int LauncherWorldSize() {
+  for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"})
+    if (const char* v = std::getenv(var)) return std::max(1, std::atoi(v));
+  return std::getenv("PMIX_RANK") ? 2 : 1;
 }
 
-nlohmann::json Stats(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"ci95", nullptr}};
-  std::sort(v.begin(), v.end());
-  auto q = [&](double p) {
-    const double pos = p * (v.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-  };
-  double mean = 0;
-  for (double x : v) mean += x;
-  mean /= v.size();
-  double var = 0;
-  for (double x : v) var += (x - mean) * (x - mean);
-  var = v.size() > 1 ? var / (v.size() - 1) : 0.0;
-  // 95 % confidence interval of the mean, normal approximation (the episodes are independent draws).
-  const double half = 1.959964 * std::sqrt(var / v.size());
-  return {{"n", v.size()}, {"mean", mean}, {"median", q(0.5)}, {"p95", q(0.95)}, {"ci95", {mean - half, mean + half}}};
-}
+#ifdef SAFELANE_WITH_MPI
+// The profiling names (PMPI_*, part of the MPI standard) on purpose: Ipopt's sequential MUMPS
+// (libdmumps_seq, linked before libmpi) exports dummy C symbols MPI_Init etc., which would
+// otherwise be called instead of OpenMPI's. Only libmpi defines the PMPI_* names.
+#define SAFELANE_MPI(fn) PMPI_##fn
+#endif
+
+/// MPI for the duration of one sweep: initialised only when the process was started by an MPI
+/// launcher, so that the ordinary single-process CLI never touches MPI.
+class MpiSession {
+ public:
+  MpiSession() {
+#ifdef SAFELANE_WITH_MPI
+    if (LauncherWorldSize() > 1) {
+      SAFELANE_MPI(Init)(nullptr, nullptr);
+      active_ = true;
+      SAFELANE_MPI(Comm_rank)(MPI_COMM_WORLD, &rank_);
+      SAFELANE_MPI(Comm_size)(MPI_COMM_WORLD, &size_);
+    }
+#else
+    if (LauncherWorldSize() > 1)
+      throw std::runtime_error(
+          "started by an MPI launcher with several processes, but this safelane was built without MPI "
+          "(configure with -DSAFELANE_WITH_MPI=ON and Debian's libopenmpi-dev): every process would run the whole sweep");
+#endif
+  }
+  ~MpiSession() {
+#ifdef SAFELANE_WITH_MPI
+    if (!active_) return;
+    // A failure in the middle of the sweep: peers may wait for this rank, so stop them all.
+    if (std::uncaught_exceptions() > 0 && !failure_shared_) SAFELANE_MPI(Abort)(MPI_COMM_WORLD, 1);
+    SAFELANE_MPI(Finalize)();
+#endif
+  }
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+
+#ifdef SAFELANE_WITH_MPI
+  static constexpr int kTagRecord = 1, kTagDone = 2;
+  /// Rank 0's list (or -1 for "failed before the start") to every rank.
+  void Broadcast(std::vector<int>& todo, bool& failed) {
+    int n = failed ? -1 : static_cast<int>(todo.size());
+    SAFELANE_MPI(Bcast)(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    failed = n < 0;
+    failure_shared_ = failed;  // every rank knows: all can finalise normally
+    if (failed) return;
+    todo.resize(static_cast<std::size_t>(n));
+    if (n > 0) SAFELANE_MPI(Bcast)(todo.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
+  }
+  void Send(const std::string& text, int tag) const {
+    SAFELANE_MPI(Send)(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, tag, MPI_COMM_WORLD);
+  }
+  /// Rank 0: receives records until every other rank said it is done (block) or none is waiting.
+  void Receive(bool block, int& ranks_done, const std::function<void(const std::string&)>& on_record) const {
+    while (ranks_done < size_ - 1) {
+      MPI_Status st;
+      int flag = 1;
+      if (block)
+        SAFELANE_MPI(Probe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+      else
+        SAFELANE_MPI(Iprobe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+      if (!flag) return;
+      int n = 0;
+      SAFELANE_MPI(Get_count)(&st, MPI_CHAR, &n);
+      std::string buf(static_cast<std::size_t>(n), '\0');
+      SAFELANE_MPI(Recv)(buf.data(), n, MPI_CHAR, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      if (st.MPI_TAG == kTagDone)
+        ++ranks_done;
+      else
+        on_record(buf);
+    }
+  }
+#endif
+
+ private:
+  bool active_ = false;
+  bool failure_shared_ = false;
+  int rank_ = 0, size_ = 1;
+};
 
 /// One episode under every variant, as one JSON line.
 std::string RunEpisodeLine(const Scenario& base, int index, const ClosedLoopBenchOptions& o,
@@ -85,21 +162,10 @@ std::string RunEpisodeLine(const Scenario& base, int index, const ClosedLoopBenc
   return line.dump() + "\n";
 }
 
-int RunBenchmark(const ClosedLoopBenchOptions& o) {
-  if (o.episodes < 1 || o.episodes > 1000000) throw InvalidParameter("--episodes", "must be in [1, 1000000]");
-  if (o.jobs < 1 || o.jobs > 256) throw InvalidParameter("--jobs", "must be in [1, 256]");
-  if (o.seed < 0) throw InvalidParameter("--seed", "must be >= 0");
-  const Scenario base = ResolveScenario(o.scenario);
-  if (!base.family) throw InvalidParameter("--scenario", "scenario \"" + base.name + "\" has no randomised family");
-  const std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
-  ComparisonOptions copt;
-  copt.models = o.models;
-  copt.Validate();
-  for (const std::string& v : variants)
-    if (v != "oracle") MakePredictor(VariantPredictorName(v, o.models));  // fail now on a missing model
-
-  const auto start = std::chrono::steady_clock::now();
-  const int jobs = std::min(o.jobs, o.episodes);
+/// Runs `todo` in `jobs` forked worker processes (episodes todo[w], todo[w + jobs], ... in
+/// worker w) and hands every finished record to `on_record` in the parent as it arrives.
+void RunInWorkers(const std::vector<int>& todo, int jobs, const std::function<std::string(int)>& run_episode,
+                  const std::function<void(nlohmann::json)>& on_record) {
   std::vector<int> fds;
   std::vector<pid_t> pids;
   std::fflush(nullptr);
@@ -108,10 +174,10 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     if (pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-    if (pid == 0) {  // worker: episodes w, w + jobs, ...
+    if (pid == 0) {  // worker
       close(p[0]);
-      for (int i = w; i < o.episodes; i += jobs) {
-        const std::string line = RunEpisodeLine(base, i, o, variants, copt);
+      for (std::size_t k = static_cast<std::size_t>(w); k < todo.size(); k += static_cast<std::size_t>(jobs)) {
+        const std::string line = run_episode(todo[k]);
         for (std::size_t off = 0; off < line.size();) {
           const ssize_t n = write(p[1], line.data() + off, line.size() - off);
           if (n <= 0) _exit(3);
@@ -125,11 +191,8 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     fds.push_back(p[0]);
     pids.push_back(pid);
   }
-
-  std::map<int, nlohmann::json> done;
   std::vector<std::string> partial(fds.size());
   std::vector<bool> open(fds.size(), true);
-  const bool tty = !o.quiet && isatty(STDERR_FILENO);
   for (int alive = static_cast<int>(fds.size()); alive > 0;) {
     std::vector<pollfd> pfd;
     std::vector<std::size_t> which;
@@ -154,61 +217,169 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
       for (std::size_t nl; (nl = partial[i].find('\n')) != std::string::npos;) {
         nlohmann::json j = nlohmann::json::parse(partial[i].substr(0, nl));
         partial[i].erase(0, nl + 1);
-        const int episode = j["episode"].get<int>();  // before the move: C++17 sequences the right side first
-        done[episode] = std::move(j);
-        if (tty) {
-          const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-          const double left = el / done.size() * (o.episodes - static_cast<int>(done.size()));
-          std::fprintf(stderr, "\r%s: %zu/%d episodes, %.0f s elapsed, ~%.0f s left   ", base.name.c_str(), done.size(),
-                       o.episodes, el, left);
-        }
+        on_record(std::move(j));
       }
     }
   }
-  if (tty) std::fprintf(stderr, "\n");
   for (pid_t pid : pids) {
     int status = 0;
     waitpid(pid, &status, 0);
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
       throw std::runtime_error("a worker process failed (status " + std::to_string(status) + ")");
   }
-  if (static_cast<int>(done.size()) != o.episodes)
-    throw std::runtime_error("only " + std::to_string(done.size()) + " of " + std::to_string(o.episodes) +
-                             " episodes reported");
+}
 
-  nlohmann::json out = {{"scenario", base.name}, {"episodes", o.episodes}, {"seed", o.seed},
-                        {"models", o.models}, {"variants", nlohmann::json::object()}};
+int RunBenchmark(const ClosedLoopBenchOptions& o) {
+  if (o.episodes < 1 || o.episodes > 1000000) throw InvalidParameter("--episodes", "must be in [1, 1000000]");
+  if (o.jobs < 1 || o.jobs > 256) throw InvalidParameter("--jobs", "must be in [1, 256]");
+  if (o.seed < 0) throw InvalidParameter("--seed", "must be >= 0");
+  if (o.max_new_episodes < 0) throw InvalidParameter("--max-new-episodes", "must be >= 0");
+  if (o.duration_s != 0.0 && !(o.duration_s > 0.0 && o.duration_s <= 3600.0))
+    throw InvalidParameter("--duration", "must be in (0, 3600] s");
+  const ShardSpec shard = ShardSpec::Parse(o.shard);
+  if (o.json_path.empty() && !shard.whole()) throw InvalidParameter("--shard", "needs --json FILE for the shard's partial result");
+  if (o.json_path.empty() && o.resume) throw InvalidParameter("--resume", "needs --json FILE (the journal is FILE.partial.jsonl)");
+  if (o.json_path.empty() && o.max_new_episodes > 0)
+    throw InvalidParameter("--max-new-episodes", "needs --json FILE (the journal keeps the episodes run)");
+  Scenario base = ResolveScenario(o.scenario);
+  if (!base.family) throw InvalidParameter("--scenario", "scenario \"" + base.name + "\" has no randomised family");
+  if (o.duration_s > 0.0) {
+    if (o.duration_s < base.time_step_s) throw InvalidParameter("--duration", "must be at least one time step");
+    base.duration_s = o.duration_s;
+  }
+  const std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
+  ComparisonOptions copt;
+  copt.models = o.models;
+  copt.Validate();
+  for (const std::string& v : variants)
+    if (v != "oracle") MakePredictor(VariantPredictorName(v, o.models));  // fail now on a missing model
+
+  const nlohmann::json scenario_definition = ScenarioToJson(base);
+  SweepIdentity id;
+  id.scenario = base.name;
+  id.seed = o.seed;
+  id.episodes = o.episodes;
+  id.variants = variants;
+  id.models = o.models;
+  id.commit = GetBuildInfo().commit;
+  id.SetConfig({{"scenario_definition", scenario_definition}, {"models", o.models}, {"variants", variants}});
+
+  MpiSession mpi;
+  if (mpi.size() > 1 && o.jobs > 1)
+    throw InvalidParameter("--jobs", "under mpirun every rank is one process: use mpirun -np K instead of --jobs");
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<SweepJournal> journal;
+  std::map<int, nlohmann::json> done;
+  std::vector<int> todo;
+  bool failed = false;
+  if (mpi.rank() == 0) {
+    try {
+      if (!o.json_path.empty()) {
+        journal.emplace(o.json_path + ".partial.jsonl", id, shard, o.resume);
+        done = journal->recorded();
+      }
+      for (int i : shard.Episodes(o.episodes))
+        if (!done.count(i)) todo.push_back(i);
+      if (o.max_new_episodes > 0 && static_cast<int>(todo.size()) > o.max_new_episodes) todo.resize(o.max_new_episodes);
+    } catch (...) {
+      failed = true;
+#ifdef SAFELANE_WITH_MPI
+      if (mpi.size() > 1) mpi.Broadcast(todo, failed);  // tell the other ranks before failing
+#endif
+      throw;
+    }
+  }
+#ifdef SAFELANE_WITH_MPI
+  if (mpi.size() > 1) mpi.Broadcast(todo, failed);
+#endif
+  if (failed) return kExitFailure;  // rank 0 reports why
+  const std::size_t resumed = done.size(), expected = shard.Episodes(o.episodes).size();
+  const auto run_episode = [&](int i) { return RunEpisodeLine(base, i, o, variants, copt); };
+  const bool tty = !o.quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
+  std::size_t new_done = 0;
+  const auto on_record = [&](nlohmann::json j) {
+    const int episode = j.at("episode").get<int>();
+    if (journal) journal->Append(j);
+    done[episode] = std::move(j);
+    ++new_done;
+    if (tty) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double left = el / new_done * (todo.size() - new_done);
+      std::fprintf(stderr, "\r%s: %zu/%zu episodes, %.0f s elapsed, ~%.0f s left   ", base.name.c_str(), done.size(),
+                   expected, el, left);
+    }
+  };
+  int jobs = 1;
+  if (mpi.size() > 1) {
+#ifdef SAFELANE_WITH_MPI
+    // Rank r runs todo[r], todo[r + K], ... in its own process; rank 0 also journals what arrives.
+    int ranks_done = 0;
+    const auto on_text = [&](const std::string& text) { on_record(nlohmann::json::parse(text)); };
+    for (std::size_t k = static_cast<std::size_t>(mpi.rank()); k < todo.size(); k += static_cast<std::size_t>(mpi.size())) {
+      std::string line = run_episode(todo[k]);
+      if (mpi.rank() == 0) {
+        on_text(line);
+        mpi.Receive(false, ranks_done, on_text);
+      } else {
+        mpi.Send(line, MpiSession::kTagRecord);
+      }
+    }
+    if (mpi.rank() != 0) {
+      mpi.Send("", MpiSession::kTagDone);
+      return kExitOk;  // rank 0 writes the result
+    }
+    mpi.Receive(true, ranks_done, on_text);
+#endif
+  } else if (!todo.empty()) {
+    jobs = std::min<int>(o.jobs, static_cast<int>(todo.size()));
+    RunInWorkers(todo, jobs, run_episode, on_record);
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  if (new_done != todo.size())
+    throw std::runtime_error("only " + std::to_string(new_done) + " of " + std::to_string(todo.size()) +
+                             " episodes reported");
+  if (done.size() != expected) {
+    std::fprintf(stderr,
+                 "%s: stopped after %zu new episode(s) (--max-new-episodes): %zu of %zu recorded in %s; run again with "
+                 "--resume to continue. No result file is written until the sweep is complete.\n",
+                 base.name.c_str(), new_done, done.size(), expected, journal->path().c_str());
+    return kExitFailure;
+  }
+
+  const BuildInfo& b = GetBuildInfo();
+  const nlohmann::json provenance = {{"version", b.version},   {"commit", b.commit},          {"compiler", b.compiler},
+                                     {"ipopt", b.ipopt_version}, {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
+                                     {"eigen", b.eigen_version}, {"machine", MachineDescription()}};
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const nlohmann::json execution = {{"jobs", jobs},           {"mpi_ranks", mpi.size()},   {"shard", shard.ToString()},
+                                    {"resumed_episodes", resumed}, {"new_episodes", new_done}, {"wall_s", wall_s}};
   std::vector<std::string> errors;
   for (const auto& [i, j] : done)
     if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
-  for (const std::string& v : variants) {
-    int n = 0, collisions = 0, fallbacks = 0;
-    std::map<std::string, std::vector<double>> values;
-    for (const auto& [i, j] : done) {
-      if (!j["variants"].contains(v)) continue;
-      const auto& m = j["variants"][v];
-      ++n;
-      collisions += m["collision"].get<bool>() ? 1 : 0;
-      fallbacks += m["fallbacks"].get<int>();
-      for (const std::string& k : AggregatedMetrics())
-        values[k].push_back(m[k].is_null() ? std::numeric_limits<double>::quiet_NaN() : m[k].get<double>());
+  if (!shard.whole()) {
+    const nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
+    WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << part.dump(1) << '\n'; });
+    if (journal) journal->Remove();
+    if (!o.quiet) {
+      std::printf("%s, shard %s: %zu of %d episodes (seed %lld), %.1f s -> %s (combine with safelane merge)\n",
+                  base.name.c_str(), shard.ToString().c_str(), done.size(), o.episodes, o.seed, wall_s,
+                  o.json_path.c_str());
+      for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
     }
-    nlohmann::json metrics = nlohmann::json::object();
-    for (const std::string& k : AggregatedMetrics()) metrics[k] = Stats(values[k]);
-    out["variants"][v] = {{"episodes", n}, {"collisions", collisions}, {"fallbacks", fallbacks}, {"metrics", metrics}};
+    return errors.empty() ? kExitOk : kExitFailure;
   }
-  out["errors"] = errors;
-  out["scenario_definition"] = ScenarioToJson(base);
-  const BuildInfo& b = GetBuildInfo();
-  out["provenance"] = {{"version", b.version},   {"commit", b.commit},          {"compiler", b.compiler},
-                       {"ipopt", b.ipopt_version}, {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
-                       {"eigen", b.eigen_version}, {"machine", MachineDescription()}, {"jobs", jobs}};
-  out["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!o.json_path.empty())
+  nlohmann::json out = AggregateSweep(id, scenario_definition, done);
+  out["provenance"] = provenance;
+  out["execution"] = execution;
+  out["wall_s"] = wall_s;
+  if (!o.json_path.empty()) {
     WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
+    if (journal) journal->Remove();
+  }
   if (!o.quiet) {
-    std::printf("%s, %d episodes (seed %lld), %d worker process(es), %.1f s\n", base.name.c_str(), o.episodes, o.seed,
-                jobs, out["wall_s"].get<double>());
+    std::printf("%s, %d episodes (seed %lld), %d process(es)%s, %.1f s\n", base.name.c_str(), o.episodes, o.seed,
+                mpi.size() > 1 ? mpi.size() : jobs, mpi.size() > 1 ? " (MPI ranks)" : "", wall_s);
+    if (resumed > 0) std::printf("resumed: %zu episode(s) from the journal, %zu run now\n", resumed, new_done);
     std::printf("%-8s %10s %10s %16s %16s %16s %14s\n", "variant", "collisions", "fallbacks", "max RAI_gap mean",
                 "mean RAI_gap", "min gap [m] med", "max dec [m/s2]");
     for (const std::string& v : variants) {
@@ -240,7 +411,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--episodes", opts->episodes, "Number of sampled episodes")->capture_default_str();
   sub->add_option("--seed", opts->seed, "Episode i uses seed + i")->capture_default_str();
   sub->add_option("--jobs", opts->jobs, "Worker processes")->capture_default_str();
-  sub->add_option("--json", opts->json_path, "Write the aggregated result here");
+  sub->add_option("--json", opts->json_path, "Write the aggregated result here (journal: FILE.partial.jsonl)");
   sub->add_option("--models", opts->models, "Networks for lstm/nio: sim or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
@@ -248,7 +419,21 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
       ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle", "all"}))
       ->capture_default_str();
   sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
-  sub->footer("Example:\n  safelane benchmark closed-loop --scenario emergency-braking --episodes 200 --seed 1 --jobs 2 --json mc.json");
+  sub->add_option("--duration", opts->duration_s, "Episode duration [s] instead of the scenario's (0 = the scenario's)")
+      ->capture_default_str();
+  sub->add_option("--shard", opts->shard, "Run shard I of N (episodes i with i mod N == I); --json gets a partial result")
+      ->capture_default_str();
+  sub->add_flag("--resume", opts->resume, "Continue from the journal FILE.partial.jsonl of --json FILE");
+  sub->add_option("--max-new-episodes", opts->max_new_episodes,
+                  "Stop after this many new episodes, keeping them in the journal (0 = run all)")
+      ->capture_default_str();
+  sub->footer("Examples:\n"
+              "  safelane benchmark closed-loop --scenario emergency-braking --episodes 200 --seed 1 --jobs 2 --json mc.json\n"
+              "  safelane benchmark closed-loop ... --json mc.json --resume          # after an interruption\n"
+              "  safelane benchmark closed-loop ... --shard 3/8 --json mc-3.json     # then: safelane merge mc.json mc-*.json\n"
+              "  mpirun -np 4 safelane benchmark closed-loop ... --json mc.json      # built with SAFELANE_WITH_MPI\n"
+              "With --json FILE, finished episodes are journalled in FILE.partial.jsonl; FILE appears only when the\n"
+              "sweep is complete (docs/scaling.md).");
   sub->callback([opts, &run] { run = [opts] { return RunBenchmark(*opts); }; });
 });
 

@@ -1,0 +1,326 @@
+#include "safelane/sim/sweep.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+
+#include "safelane/core/error.hpp"
+
+namespace safelane {
+
+namespace {
+using nlohmann::json;
+constexpr const char* kJournalFormat = "safelane-sweep-journal";
+constexpr const char* kShardFormat = "safelane-sweep-shard";
+}  // namespace
+
+std::string Fnv1a64Hex(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+ShardSpec ShardSpec::Parse(const std::string& text, const std::string& field) {
+  const std::size_t slash = text.find('/');
+  auto number = [&](const std::string& s) {
+    if (s.empty() || s.size() > 6 || !std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      throw InvalidParameter(field, "expected I/N with integers 0 <= I < N, got '" + text + "'");
+    return std::stoi(s);
+  };
+  if (slash == std::string::npos) throw InvalidParameter(field, "expected I/N (e.g. 0/4), got '" + text + "'");
+  ShardSpec s;
+  s.index = number(text.substr(0, slash));
+  s.count = number(text.substr(slash + 1));
+  if (s.count < 1 || s.count > 100000) throw InvalidParameter(field, "shard count N must be in [1, 100000], got '" + text + "'");
+  if (s.index >= s.count) throw InvalidParameter(field, "shard index I must be < N, got '" + text + "'");
+  return s;
+}
+
+std::vector<int> ShardSpec::Episodes(int episodes) const {
+  std::vector<int> out;
+  for (int i = index; i < episodes; i += count) out.push_back(i);
+  return out;
+}
+
+json SweepIdentity::ToJson() const {
+  return {{"scenario", scenario}, {"seed", seed},     {"episodes", episodes},      {"variants", variants},
+          {"models", models},     {"commit", commit}, {"config_hash", config_hash}};
+}
+
+SweepIdentity SweepIdentity::FromJson(const json& j, const std::string& source) {
+  SweepIdentity id;
+  try {
+    id.scenario = j.at("scenario").get<std::string>();
+    id.seed = j.at("seed").get<long long>();
+    id.episodes = j.at("episodes").get<int>();
+    id.variants = j.at("variants").get<std::vector<std::string>>();
+    id.models = j.at("models").get<std::string>();
+    id.commit = j.at("commit").get<std::string>();
+    id.config_hash = j.at("config_hash").get<std::string>();
+  } catch (const json::exception& e) {
+    throw InputError(source, 0, std::string("bad sweep identity: ") + e.what());
+  }
+  return id;
+}
+
+std::string SweepIdentity::Difference(const SweepIdentity& o) const {
+  const json a = ToJson(), b = o.ToJson();
+  for (const auto& [k, v] : a.items())
+    if (v != b.at(k)) return k + ": " + v.dump() + " here, " + b.at(k).dump() + " there";
+  return "";
+}
+
+// ---- journal ----------------------------------------------------------------------------------
+
+SweepJournal::SweepJournal(std::string path, const SweepIdentity& identity, const ShardSpec& shard, bool resume)
+    : path_(std::move(path)) {
+  namespace fs = std::filesystem;
+  const json header = {{"format", kJournalFormat}, {"sweep", identity.ToJson()}, {"shard", shard.ToString()}};
+  std::error_code ec;
+  const bool exists = fs::exists(path_, ec);
+  if (exists && !resume)
+    throw InputError(path_, 0,
+                     "a journal of an unfinished sweep exists: pass --resume to continue it, or delete it to start over");
+  std::uintmax_t keep = 0;  // bytes of complete lines to keep
+  if (exists) {
+    std::ifstream in(path_, std::ios::binary);
+    if (!in) throw InputError(path_, 0, "cannot read the journal");
+    std::string line;
+    long number = 0;
+    std::uintmax_t offset = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      const bool complete = !in.eof();  // a last line without '\n' was torn by an interruption
+      if (!complete) break;
+      json j;
+      try {
+        j = json::parse(line);
+      } catch (const json::exception& e) {
+        throw InputError(path_, number, std::string("corrupt journal line: ") + e.what());
+      }
+      if (number == 1) {
+        if (j.value("format", "") != kJournalFormat) throw InputError(path_, 1, "not a safelane sweep journal");
+        const SweepIdentity theirs = SweepIdentity::FromJson(j.at("sweep"), path_);
+        const std::string diff = identity.Difference(theirs);
+        if (!diff.empty())
+          throw InputError(path_, 1, "the journal belongs to another sweep (" + diff +
+                                         " in the journal); delete it or write this sweep elsewhere");
+        if (j.value("shard", "") != shard.ToString())
+          throw InputError(path_, 1, "the journal belongs to shard " + j.value("shard", std::string("?")) +
+                                         ", this run is shard " + shard.ToString());
+      } else {
+        if (!j.contains("episode") || !j["episode"].is_number_integer())
+          throw InputError(path_, number, "journal line without an episode index");
+        const int e = j["episode"].get<int>();
+        if (e < 0 || e >= identity.episodes || !shard.Contains(e))
+          throw InputError(path_, number, "episode " + std::to_string(e) + " is not one of this sweep's shard");
+        recorded_[e] = std::move(j);
+      }
+      offset += line.size() + 1;
+    }
+    keep = offset;
+  }
+  if (keep == 0) {  // new journal, or one torn inside its header: start it
+    file_ = std::fopen(path_.c_str(), "wb");
+    if (!file_) throw std::runtime_error("cannot create journal " + path_ + ": " + std::strerror(errno));
+    const std::string h = header.dump() + "\n";
+    std::fwrite(h.data(), 1, h.size(), file_);
+    std::fflush(file_);
+    return;
+  }
+  fs::resize_file(path_, keep, ec);  // drop a torn last line
+  if (ec) throw std::runtime_error("cannot truncate journal " + path_ + ": " + ec.message());
+  file_ = std::fopen(path_.c_str(), "ab");
+  if (!file_) throw std::runtime_error("cannot append to journal " + path_ + ": " + std::strerror(errno));
+}
+
+SweepJournal::~SweepJournal() {
+  if (file_) std::fclose(file_);
+}
+
+void SweepJournal::Append(const json& record) {
+  const std::string line = record.dump() + "\n";
+  if (!file_ || std::fwrite(line.data(), 1, line.size(), file_) != line.size() || std::fflush(file_) != 0)
+    throw std::runtime_error("cannot write journal " + path_ + ": " + std::strerror(errno));
+}
+
+void SweepJournal::Remove() {
+  if (file_) std::fclose(file_);
+  file_ = nullptr;
+  std::error_code ec;
+  std::filesystem::remove(path_, ec);
+}
+
+// ---- aggregation ------------------------------------------------------------------------------
+
+const std::vector<std::string>& SweepAggregatedMetrics() {
+  static const std::vector<std::string> names = {
+      "max_rai_gap", "mean_rai_gap", "max_rai_field", "mean_rai_field", "max_rai_gap_predicted", "min_gap_m",
+      "min_ttc_s", "max_decel_mps2", "rms_jerk_mps3", "lane_change_completion_s", "mean_speed_mps",
+      "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks"};
+  return names;
+}
+
+json SummaryStatistics(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"ci95", nullptr}};
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) {
+    const double pos = p * (v.size() - 1);
+    const std::size_t lo = static_cast<std::size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+  };
+  double mean = 0;
+  for (double x : v) mean += x;
+  mean /= v.size();
+  double var = 0;
+  for (double x : v) var += (x - mean) * (x - mean);
+  var = v.size() > 1 ? var / (v.size() - 1) : 0.0;
+  // 95 % confidence interval of the mean, normal approximation (the episodes are independent draws).
+  const double half = 1.959964 * std::sqrt(var / v.size());
+  return {{"n", v.size()}, {"mean", mean}, {"median", q(0.5)}, {"p95", q(0.95)}, {"ci95", {mean - half, mean + half}}};
+}
+
+json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, const std::map<int, json>& records,
+                    const std::string& source) {
+  for (int i = 0; i < id.episodes; ++i)
+    if (!records.count(i)) throw InputError(source, 0, "episode " + std::to_string(i) + " is missing");
+  if (static_cast<int>(records.size()) != id.episodes)
+    throw InputError(source, 0, std::to_string(records.size()) + " episode records for a sweep of " +
+                                    std::to_string(id.episodes));
+  json out = {{"scenario", id.scenario}, {"episodes", id.episodes}, {"seed", id.seed},
+              {"models", id.models},     {"sweep", id.ToJson()},    {"variants", json::object()}};
+  std::vector<std::string> errors;
+  try {
+    for (const auto& [i, j] : records)
+      if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
+    for (const std::string& v : id.variants) {
+      int n = 0, collisions = 0, fallbacks = 0;
+      std::map<std::string, std::vector<double>> values;
+      for (const auto& [i, j] : records) {
+        if (!j.at("variants").contains(v)) continue;
+        const json& m = j["variants"][v];
+        ++n;
+        collisions += m.at("collision").get<bool>() ? 1 : 0;
+        fallbacks += m.at("fallbacks").get<int>();
+        for (const std::string& k : SweepAggregatedMetrics())
+          values[k].push_back(m.at(k).is_null() ? std::numeric_limits<double>::quiet_NaN() : m[k].get<double>());
+      }
+      json metrics = json::object();
+      for (const std::string& k : SweepAggregatedMetrics()) metrics[k] = SummaryStatistics(values[k]);
+      out["variants"][v] = {{"episodes", n}, {"collisions", collisions}, {"fallbacks", fallbacks}, {"metrics", metrics}};
+    }
+  } catch (const json::exception& e) {
+    throw InputError(source, 0, std::string("malformed episode record: ") + e.what());
+  }
+  out["errors"] = errors;
+  out["scenario_definition"] = scenario_definition;
+  return out;
+}
+
+json ShardResultJson(const SweepIdentity& id, const ShardSpec& shard, const json& scenario_definition,
+                     const std::map<int, json>& records, const json& provenance, const json& execution) {
+  json episodes = json::array();
+  for (const auto& [i, j] : records) episodes.push_back(j);
+  return {{"format", kShardFormat}, {"sweep", id.ToJson()},       {"shard", shard.ToString()},
+          {"scenario_definition", scenario_definition},           {"episodes", std::move(episodes)},
+          {"provenance", provenance},                             {"execution", execution}};
+}
+
+MergedShards MergeShards(const std::vector<std::pair<std::string, json>>& shards) {
+  if (shards.empty()) throw InvalidParameter("merge", "no shard files given");
+  MergedShards out;
+  std::map<int, std::string> seen;  // shard index -> file
+  std::string first_file;
+  int count = 0;
+  for (const auto& [file, j] : shards) {
+    if (!j.is_object() || j.value("format", "") != kShardFormat)
+      throw InputError(file, 0, "not a shard result (format \"" + std::string(kShardFormat) +
+                                    "\"; write one with benchmark closed-loop --shard I/N --json FILE)");
+    ShardSpec spec;
+    SweepIdentity id;
+    try {
+      id = SweepIdentity::FromJson(j.at("sweep"), file);
+      spec = ShardSpec::Parse(j.at("shard").get<std::string>(), file + ": shard");
+    } catch (const json::exception& e) {
+      throw InputError(file, 0, std::string("malformed shard: ") + e.what());
+    } catch (const InvalidParameter& e) {
+      throw InputError(file, 0, e.what());
+    }
+    if (first_file.empty()) {
+      first_file = file;
+      out.identity = id;
+      count = spec.count;
+      out.scenario_definition = j.value("scenario_definition", json());
+      out.provenance = j.value("provenance", json());
+      out.shard_executions = json::array();
+      for (int k = 0; k < count; ++k) out.shard_executions.push_back(nullptr);
+    } else {
+      const std::string diff = id.Difference(out.identity);
+      if (!diff.empty()) throw InputError(file, 0, "belongs to another sweep than " + first_file + " (" + diff + ")");
+      if (spec.count != count)
+        throw InputError(file, 0, "is shard " + spec.ToString() + " but " + first_file + " is one of " +
+                                      std::to_string(count) + " shards");
+    }
+    if (seen.count(spec.index))
+      throw InputError(file, 0, "shard " + spec.ToString() + " is given twice (also " + seen[spec.index] + ")");
+    seen[spec.index] = file;
+    const std::vector<int> expected = spec.Episodes(id.episodes);
+    std::set<int> got;
+    try {
+      for (const json& r : j.at("episodes")) {
+        const int e = r.at("episode").get<int>();
+        if (!spec.Contains(e) || e < 0 || e >= id.episodes)
+          throw InputError(file, 0, "episode " + std::to_string(e) + " does not belong to shard " + spec.ToString());
+        if (!got.insert(e).second) throw InputError(file, 0, "episode " + std::to_string(e) + " is recorded twice");
+        out.records[e] = r;
+      }
+    } catch (const json::exception& e) {
+      throw InputError(file, 0, std::string("malformed episode record: ") + e.what());
+    }
+    for (int e : expected)
+      if (!got.count(e)) throw InputError(file, 0, "episode " + std::to_string(e) + " of shard " + spec.ToString() + " is missing");
+    out.shard_executions[spec.index] = j.value("execution", json());
+  }
+  for (int k = 0; k < count; ++k)
+    if (!seen.count(k))
+      throw InputError(first_file, 0, "shard " + std::to_string(k) + "/" + std::to_string(count) +
+                                          " is missing (" + std::to_string(seen.size()) + " of " +
+                                          std::to_string(count) + " shards given)");
+  return out;
+}
+
+const std::vector<std::string>& NonDeterministicResultKeys() {
+  // "timing": the wall-clock split of an episode's summary.json (controller, plant, traffic).
+  static const std::vector<std::string> keys = {"wall_s",       "execution",       "timing", "solve_ms_median",
+                                                "solve_ms_p99", "solve_ms_max", "realtime_factor"};
+  return keys;
+}
+
+json WithoutNonDeterministicKeys(const json& j) {
+  if (j.is_object()) {
+    json out = json::object();
+    const auto& skip = NonDeterministicResultKeys();
+    for (const auto& [k, v] : j.items())
+      if (std::find(skip.begin(), skip.end(), k) == skip.end()) out[k] = WithoutNonDeterministicKeys(v);
+    return out;
+  }
+  if (j.is_array()) {
+    json out = json::array();
+    for (const json& v : j) out.push_back(WithoutNonDeterministicKeys(v));
+    return out;
+  }
+  return j;
+}
+
+}  // namespace safelane

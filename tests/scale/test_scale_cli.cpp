@@ -1,0 +1,268 @@
+// The safelane program end to end on short sweeps (2 s episodes of the emergency-braking family,
+// the CV-MPC only, so that each run takes a few seconds): result files are identical field by
+// field (timing keys excluded by name) across runs and --jobs values, for `benchmark
+// closed-loop` and `simulate`; an interrupted sweep leaves no result file and resumes to the
+// same result; another sweep's journal is refused; shards merge into the unsharded result and
+// merge refuses missing, doubled and foreign shards; 2 MPI ranks give the same result.
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "safelane/sim/scenario.hpp"
+#include "safelane/sim/sweep.hpp"
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+// 2 s episodes (20 control steps) of the randomised emergency-braking family, CV-MPC only.
+const std::string kSweep = std::string(SAFELANE_CLI) +
+                           " benchmark closed-loop --scenario emergency-braking --variant cv --models ngsim"
+                           " --duration 2 --quiet";
+constexpr int kEpisodes = 4;
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name) : path(fs::temp_directory_path() / name) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string operator/(const std::string& f) const { return (path / f).string(); }
+};
+
+/// Runs a shell command, stderr to `err` if given; returns the exit code.
+int Run(const std::string& cmd, const std::string& err = "") {
+  const std::string full = err.empty() ? cmd : cmd + " 2>" + err;
+  const int status = std::system(full.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Slurp(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+json ReadJson(const std::string& p) {
+  std::ifstream in(p);
+  REQUIRE(in);
+  return json::parse(in);
+}
+
+std::string Sweep(int episodes, const std::string& json_path, const std::string& extra = "", int seed = 11) {
+  return kSweep + " --seed " + std::to_string(seed) + " --episodes " + std::to_string(episodes) + " --json " + json_path +
+         " " + extra;
+}
+
+/// The two result files agree field by field once the timing and execution keys are removed
+/// (by name, safelane::NonDeterministicResultKeys); a difference is reported as a JSON patch.
+void CheckSameResult(const std::string& a, const std::string& b) {
+  const json ja = safelane::WithoutNonDeterministicKeys(ReadJson(a));
+  const json jb = safelane::WithoutNonDeterministicKeys(ReadJson(b));
+  const json patch = json::diff(ja, jb);
+  INFO(a << " vs " << b << ": " << patch.dump());
+  CHECK(patch.empty());
+}
+
+/// The CSV without the column named `column` (found by its header).
+std::string WithoutCsvColumn(const std::string& csv, const std::string& column) {
+  std::istringstream in(csv);
+  std::ostringstream out;
+  long drop = -1;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (drop < 0) {
+      const auto it = std::find(cells.begin(), cells.end(), column);
+      REQUIRE(it != cells.end());
+      drop = it - cells.begin();
+    }
+    cells.erase(cells.begin() + drop);
+    for (const auto& c : cells) out << c << ',';
+    out << '\n';
+  }
+  return out.str();
+}
+
+/// The reference: an uninterrupted, unsharded run with one worker.
+std::string Reference(const TempDir& dir) {
+  const std::string ref = dir / "ref.json";
+  REQUIRE(Run(Sweep(kEpisodes, ref, "--jobs 1")) == 0);
+  const json j = ReadJson(ref);
+  REQUIRE(j["variants"]["cv"]["episodes"] == kEpisodes);
+  REQUIRE(j["errors"].empty());
+  return ref;
+}
+
+}  // namespace
+
+TEST_CASE("benchmark closed-loop results are identical across runs and --jobs", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-jobs");
+  const std::string ref = Reference(dir);
+  REQUIRE(Run(Sweep(kEpisodes, dir / "again.json", "--jobs 1")) == 0);
+  REQUIRE(Run(Sweep(kEpisodes, dir / "jobs2.json", "--jobs 2")) == 0);
+  REQUIRE(Run(Sweep(kEpisodes, dir / "jobs3.json", "--jobs 3")) == 0);
+  CheckSameResult(ref, dir / "again.json");
+  CheckSameResult(ref, dir / "jobs2.json");
+  CheckSameResult(ref, dir / "jobs3.json");
+  // The comparison sees the numbers: another seed gives another result.
+  REQUIRE(Run(Sweep(kEpisodes, dir / "seed12.json", "--jobs 2", 12)) == 0);
+  CHECK_FALSE(json::diff(safelane::WithoutNonDeterministicKeys(ReadJson(ref)),
+                         safelane::WithoutNonDeterministicKeys(ReadJson(dir / "seed12.json")))
+                  .empty());
+  CHECK(ReadJson(dir / "jobs2.json")["execution"]["jobs"] == 2);
+  CHECK_FALSE(fs::exists(dir / "ref.json.partial.jsonl"));  // the journal goes once the result is complete
+}
+
+TEST_CASE("simulate results are identical across runs", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-simulate");
+  json s = json::parse(safelane::BuiltinScenarioText("emergency-braking"));
+  // 3 s with the truck's braking moved from 15 s to 1 s (as tests/closed_loop shortens it).
+  s["duration_s"] = 3.0;
+  double first = 1e9;
+  for (const json& e : s["events"]) first = std::min(first, e["time_s"].get<double>());
+  for (json& e : s["events"]) e["time_s"] = e["time_s"].get<double>() - first + 1.0;
+  { std::ofstream(dir / "short.json") << s.dump(2); }
+  for (const char* out : {"a", "b"})
+    REQUIRE(Run(std::string(SAFELANE_CLI) + " simulate --scenario " + (dir / "short.json") +
+                " --variant cv --models ngsim --seed 5 --quiet --out " + (dir / out)) == 0);
+  CheckSameResult(dir / "a/summary.json", dir / "b/summary.json");
+  // The per-run folder is named after the sampled scenario (e.g. "emergency-braking#5").
+  std::string run;
+  for (const auto& e : fs::directory_iterator(dir.path / "a"))
+    if (e.is_directory()) run = e.path().filename().string();
+  REQUIRE_FALSE(run.empty());
+  const std::string a = dir / ("a/" + run + "/cv/"), b = dir / ("b/" + run + "/cv/");
+  CheckSameResult(a + "summary.json", b + "summary.json");
+  CHECK(Slurp(a + "agents.csv") == Slurp(b + "agents.csv"));
+  const std::string ts = Slurp(a + "timeseries.csv");
+  CHECK(ts.size() > 1000);
+  CHECK(WithoutCsvColumn(ts, "solve_ms") == WithoutCsvColumn(Slurp(b + "timeseries.csv"), "solve_ms"));
+}
+
+TEST_CASE("a sweep stopped part-way writes no result and resumes to the same result", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-resume");
+  const std::string ref = Reference(dir), out = dir / "mc.json", journal = out + ".partial.jsonl";
+  CHECK(Run(Sweep(kEpisodes, out, "--jobs 2 --max-new-episodes 2"), dir / "err") == 1);
+  CHECK_FALSE(fs::exists(out));
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("--resume"));
+  std::ifstream in(journal);
+  int lines = 0;
+  for (std::string l; std::getline(in, l); ++lines) CHECK_NOTHROW(json::parse(l));
+  CHECK(lines == 1 + 2);  // header + 2 episodes
+  // Without --resume the journal is not overwritten.
+  CHECK(Run(Sweep(kEpisodes, out, "--jobs 2"), dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("--resume"));
+  // Another sweep (here: another seed) refuses the journal and names the field.
+  CHECK(Run(Sweep(kEpisodes, out, "--resume", 12), dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("another sweep") && Catch::Contains("seed"));
+  REQUIRE(Run(Sweep(kEpisodes, out, "--jobs 1 --resume")) == 0);
+  const json j = ReadJson(out);
+  CHECK(j["execution"]["resumed_episodes"] == 2);
+  CHECK(j["execution"]["new_episodes"] == kEpisodes - 2);
+  CheckSameResult(ref, out);
+  CHECK_FALSE(fs::exists(journal));
+}
+
+TEST_CASE("a killed sweep leaves only its journal and resumes from it", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-kill");
+  const std::string ref = Reference(dir), out = dir / "mc.json", journal = out + ".partial.jsonl";
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    setpgid(0, 0);  // its own process group, so that the kill reaches the workers too
+    execl("/bin/sh", "sh", "-c", ("exec " + Sweep(kEpisodes, out, "--jobs 1")).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  // Wait until the journal holds the header and at least one episode (bounded: 120 s), then kill.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  int lines = 0;
+  while (lines < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::ifstream in(journal);
+    lines = 0;
+    for (std::string l; std::getline(in, l);) ++lines;
+  }
+  kill(-pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  REQUIRE(lines >= 2);
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    WARN("the sweep finished before it could be killed; the resume is not exercised");
+    return;
+  }
+  CHECK_FALSE(fs::exists(out));
+  REQUIRE(fs::exists(journal));
+  REQUIRE(Run(Sweep(kEpisodes, out, "--jobs 2 --resume")) == 0);
+  CHECK(ReadJson(out)["execution"]["resumed_episodes"] >= 1);
+  CheckSameResult(ref, out);
+}
+
+TEST_CASE("shards merge into exactly the unsharded result", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-shards");
+  const std::string ref = Reference(dir);
+  for (int i = 0; i < 3; ++i)
+    REQUIRE(Run(Sweep(kEpisodes, dir / ("s" + std::to_string(i) + ".json"), "--shard " + std::to_string(i) + "/3")) == 0);
+  const json s1 = ReadJson(dir / "s1.json");
+  CHECK(s1["shard"] == "1/3");
+  CHECK(s1["episodes"].size() == 1);  // episodes 0..3: shard 1 of 3 has episode 1 only
+  const std::string merge = std::string(SAFELANE_CLI) + " merge --quiet ";
+  REQUIRE(Run(merge + (dir / "merged.json") + " " + (dir / "s2.json") + " " + (dir / "s0.json") + " " + (dir / "s1.json")) == 0);
+  CheckSameResult(ref, dir / "merged.json");
+
+  {  // a missing shard
+    CHECK(Run(merge + (dir / "m.json") + " " + (dir / "s0.json") + " " + (dir / "s1.json"), dir / "err") == 3);
+    CHECK_THAT(Slurp(dir / "err"), Catch::Contains("shard 2/3 is missing"));
+  }
+  {  // a doubled shard
+    CHECK(Run(merge + (dir / "m.json") + " " + (dir / "s0.json") + " " + (dir / "s1.json") + " " + (dir / "s1.json") +
+                  " " + (dir / "s2.json"),
+              dir / "err") == 3);
+    CHECK_THAT(Slurp(dir / "err"), Catch::Contains("given twice"));
+  }
+  {  // a shard of another sweep
+    REQUIRE(Run(Sweep(kEpisodes, dir / "other.json", "--shard 1/3", 12)) == 0);
+    CHECK(Run(merge + (dir / "m.json") + " " + (dir / "s0.json") + " " + (dir / "other.json") + " " + (dir / "s2.json"),
+              dir / "err") == 3);
+    CHECK_THAT(Slurp(dir / "err"), Catch::Contains("another sweep") && Catch::Contains("seed"));
+  }
+  {  // a complete result instead of a shard
+    CHECK(Run(merge + (dir / "m.json") + " " + ref, dir / "err") == 3);
+    CHECK_THAT(Slurp(dir / "err"), Catch::Contains("not a shard result"));
+  }
+  CHECK_FALSE(fs::exists(dir / "m.json"));
+}
+
+#ifdef SAFELANE_MPIEXEC
+TEST_CASE("2 MPI ranks give the single-process result", "[integration][scale]") {
+  TempDir dir("safelane-test-scale-mpi");
+  const std::string ref = Reference(dir), out = dir / "mpi.json";
+  const std::string mpirun = std::string(SAFELANE_MPIEXEC) + " --oversubscribe --allow-run-as-root -np 2 ";
+  REQUIRE(Run(mpirun + Sweep(kEpisodes, out), dir / "err") == 0);
+  INFO(Slurp(dir / "err"));
+  const json j = ReadJson(out);
+  CHECK(j["execution"]["mpi_ranks"] == 2);
+  CheckSameResult(ref, out);
+  // Resume and shards work under MPI as well: half the sweep, then the rest with 2 ranks.
+  const std::string part = dir / "part.json";
+  CHECK(Run(Sweep(kEpisodes, part, "--max-new-episodes 1"), dir / "err") == 1);
+  REQUIRE(Run(mpirun + Sweep(kEpisodes, part, "--resume"), dir / "err") == 0);
+  CheckSameResult(ref, part);
+}
+#endif
