@@ -17,7 +17,13 @@ LaneChangePlannerParameters LaneChangeComparisonOptions::DefaultComparisonPlanne
   return p;
 }
 
-LaneChangeComparisonOptions::LaneChangeComparisonOptions() : mpc(ClosedLoopMpcSettings()) {}
+LaneChangeComparisonOptions::LaneChangeComparisonOptions() : mpc(ClosedLoopMpcSettings()) {
+  // 30 Ipopt iterations per solve instead of the closed loop's 100: warm solves need about 5,
+  // the cold first one 13-18 (docs/mpc.md); a solve that needs more falls back as in the closed
+  // loop, and a run over the whole subset stays within minutes (the limit is iterations, not
+  // time, so the results do not depend on the machine's load).
+  mpc.ipopt.max_iter = 30;
+}
 
 void LaneChangeComparisonOptions::Validate(const std::string& prefix) const {
   planner.Validate(prefix + ".planner");

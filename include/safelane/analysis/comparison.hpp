@@ -31,8 +31,8 @@ namespace safelane {
 struct LaneChangeComparisonOptions {
   /// The planner: its defaults, except that the change starts now (max_start_delay_s = 0).
   LaneChangePlannerParameters planner = DefaultComparisonPlanner();
-  /// The MPC: the closed loop's settings (iteration limit, no CPU-time limit); road bounds are
-  /// set from the local two-lane road plus road_margin_m on either side.
+  /// The MPC: the closed loop's settings (no CPU-time limit) with at most 30 Ipopt iterations
+  /// per solve; road bounds are set from the local two-lane road plus road_margin_m on either side.
   MpcSettings mpc;
   EgoPlantOptions plant;
   VehicleParameters vehicle = VehicleParameters::Bmw320i();

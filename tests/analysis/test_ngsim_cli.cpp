@@ -1,0 +1,84 @@
+// `safelane analyze lane-changes` on the first tracks of the shared NGSIM subset: the result
+// file's shape, the trackability target, and exit code 3 for a bad data folder. Unset
+// SAFELANE_SHARED_DATA = a user's clone: skipped with a message; set but missing data = failure.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+std::string SubsetDir() {
+  const char* env = std::getenv("SAFELANE_SHARED_DATA");
+  if (!env || !*env) return "";
+  return std::string(env) + "/ngsim-us101-subset";
+}
+int Run(const std::string& args) {
+  const std::string cmd = std::string(SAFELANE_ANALYSIS_CLI) + " " + args + " > /dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+std::filesystem::path TempDir(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / ("safelane-analysis-" + name + "-" + std::to_string(getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+// The target for the planned path's trackability (docs/lane-change-analysis.md).
+constexpr double kTrackabilityTarget_m = 0.2;
+}  // namespace
+
+TEST_CASE("analyze lane-changes on four subset tracks writes the documented result", "[integration][analysis]") {
+  const std::string data = SubsetDir();
+  if (data.empty()) {
+    WARN("SAFELANE_SHARED_DATA is not set: skipping the NGSIM subset test (set it to ../shared/data)");
+    return;
+  }
+  REQUIRE(std::filesystem::is_directory(data + "/tracks"));
+  const auto dir = TempDir("lc");
+  const std::string json = (dir / "lc.json").string();
+  REQUIRE(Run("analyze lane-changes --data " + data + " --json " + json + " --max-tracks 4 --no-plot --quiet") == 0);
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  CHECK(j["tracks"] == 4);
+  REQUIRE(j["lane_changes"].get<int>() >= 1);
+  for (const char* who : {"human", "planned"})
+    for (const char* f : {"duration_s", "peak_lat_acc_mps2", "rms_lat_acc_mps2", "peak_lat_jerk_mps3"}) {
+      INFO(who << "." << f);
+      CHECK(j[who][f]["median"].is_number());
+      CHECK(j[who][f]["p95"].is_number());
+    }
+  CHECK(j["planned_more_comfortable_fraction"].is_number());
+  CHECK(j["planned_faster_fraction"].is_number());
+  CHECK(j["records"].size() == j["lane_changes"].get<std::size_t>());
+  CHECK(j["commit"].is_string());
+  CHECK(j["machine"].is_string());
+  CHECK(j["settings"]["smoothing"]["filter"] == "savitzky-golay");
+  REQUIRE(j["tracked_count"].get<int>() >= 1);
+  CHECK(j["tracking_error_m"]["rms"]["median"].get<double>() < kTrackabilityTarget_m);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("analyze lane-changes: a missing data folder is bad input (exit 3), nothing written", "[integration][analysis]") {
+  const auto dir = TempDir("bad");
+  const std::string json = (dir / "out.json").string();
+  CHECK(Run("analyze lane-changes --data " + (dir / "no-such-folder").string() + " --json " + json + " --no-plot") == 3);
+  CHECK_FALSE(std::filesystem::exists(json));
+  // A folder without CSV files.
+  CHECK(Run("analyze lane-changes --data " + dir.string() + " --json " + json + " --no-plot") == 3);
+  CHECK_FALSE(std::filesystem::exists(json));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("analyze gap-sweep writes its cells", "[integration][analysis]") {
+  const auto dir = TempDir("sweep");
+  const std::string json = (dir / "sweep.json").string();
+  REQUIRE(Run("analyze gap-sweep --json " + json + " --gaps 5,40 --relative-speeds 0 --no-plot --quiet") == 0);
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  CHECK(j["cells"].size() == 2 * 1 * 3);
+  CHECK(j["commit"].is_string());
+  std::filesystem::remove_all(dir);
+}
