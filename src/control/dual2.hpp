@@ -18,6 +18,9 @@ struct Dual2 {
   double h[kHess];  ///< h[i (i + 1) / 2 + j] = d2 / dz_i dz_j for j <= i
 
   Dual2() : v(0.0) { Clear(); }
+  struct Uninitialised {};
+  /// For results whose every entry the caller writes (skips zeroing 1 + N + N (N+1)/2 doubles).
+  explicit Dual2(Uninitialised) {}
   Dual2(double x) : v(x) { Clear(); }  // NOLINT: implicit, so models can write T(0.0) and mix doubles
   static Dual2 Variable(double x, int i) {
     Dual2 d(x);
@@ -80,7 +83,7 @@ struct Dual2 {
     return r;
   }
   friend Dual2 operator-(const Dual2& a) {
-    Dual2 r;
+    Dual2 r{Uninitialised{}};
     r.v = -a.v;
     for (int i = 0; i < N; ++i) r.g[i] = -a.g[i];
     for (int i = 0; i < kHess; ++i) r.h[i] = -a.h[i];
@@ -91,7 +94,7 @@ struct Dual2 {
   friend Dual2 operator*(double s, Dual2 a) { return a *= s; }
   friend Dual2 operator/(Dual2 a, double s) { return a *= (1.0 / s); }
   friend Dual2 operator*(const Dual2& a, const Dual2& b) {
-    Dual2 r;
+    Dual2 r{Uninitialised{}};
     r.v = a.v * b.v;
     for (int i = 0; i < N; ++i) r.g[i] = a.v * b.g[i] + b.v * a.g[i];
     for (int i = 0, k = 0; i < N; ++i)
@@ -100,7 +103,7 @@ struct Dual2 {
   }
   /// f(a) by the chain rule, given f, f' and f'' at a.v.
   friend Dual2 Chain(const Dual2& a, double f, double df, double d2f) {
-    Dual2 r;
+    Dual2 r{Uninitialised{}};
     r.v = f;
     for (int i = 0; i < N; ++i) r.g[i] = df * a.g[i];
     for (int i = 0, k = 0; i < N; ++i)
@@ -135,9 +138,9 @@ struct Dual2 {
   /// atan2(y, x) = atan(y / x) up to a constant branch offset: same derivatives for x != 0.
   friend Dual2 atan2(const Dual2& y, const Dual2& x) {
     // Atan(y) = atan2(y, 1): with a constant x, skip the division (the models' hot path).
-    Dual2 r = x.IsConstant() ? atan(y * (1.0 / x.v)) : atan(y / x);
-    r.v = std::atan2(y.v, x.v);
-    return r;
+    const Dual2 q = x.IsConstant() ? y * (1.0 / x.v) : y / x;
+    const double d = 1.0 / (1.0 + q.v * q.v);
+    return Chain(q, std::atan2(y.v, x.v), d, -2.0 * q.v * d * d);  // one libm call, not atan then atan2
   }
   friend Dual2 sqrt(const Dual2& a) {
     const double s = std::sqrt(a.v);
