@@ -30,6 +30,7 @@
 #endif
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
@@ -53,6 +54,8 @@ struct ClosedLoopBenchOptions {
   std::string shard = "0/1";    ///< run shard I of N (episodes i with i mod N == I)
   bool resume = false;          ///< continue from the journal FILE.partial.jsonl
   int max_new_episodes = 0;     ///< > 0: stop after this many new episodes (the journal keeps them)
+  ComparisonOptions comparison; ///< --config's closed_loop section (models: --models)
+  std::shared_ptr<ConfigState> config;
 };
 
 /// Launched by mpirun/mpiexec (OpenMPI, MPICH or a PMIx launcher) with more than one process?
@@ -248,7 +251,8 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     base.duration_s = o.duration_s;
   }
   const std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
-  ComparisonOptions copt;
+  if (o.config) o.config->Check();
+  ComparisonOptions copt = o.comparison;
   copt.models = o.models;
   copt.Validate();
   for (const std::string& v : variants)
@@ -262,7 +266,11 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   id.variants = variants;
   id.models = o.models;
   id.commit = GetBuildInfo().commit;
-  id.SetConfig({{"scenario_definition", scenario_definition}, {"models", o.models}, {"variants", variants}});
+  // The effective configuration (docs/configuration.md): recorded in the result, and part of
+  // the sweep's identity, so a journal of another configuration is not resumed.
+  const nlohmann::json config = {{"closed_loop", ConfigToJson(copt)}};
+  id.SetConfig({{"scenario_definition", scenario_definition}, {"models", o.models}, {"variants", variants},
+                {"config", config}});
 
   MpiSession mpi;
   if (mpi.size() > 1 && o.jobs > 1)
@@ -357,7 +365,8 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   for (const auto& [i, j] : done)
     if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
   if (!shard.whole()) {
-    const nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
+    nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
+    part["config"] = config;
     WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << part.dump(1) << '\n'; });
     if (journal) journal->Remove();
     if (!o.quiet) {
@@ -370,6 +379,7 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   }
   nlohmann::json out = AggregateSweep(id, scenario_definition, done);
   out["provenance"] = provenance;
+  out["config"] = config;  // rerun: --config <this file> with the same flags
   out["execution"] = execution;
   out["wall_s"] = wall_s;
   if (!o.json_path.empty()) {
@@ -407,6 +417,12 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   CLI::App* bench = GetOrAddSubcommand(app, "benchmark", "Benchmarks: MPC solve speed, closed-loop Monte-Carlo, ...");
   auto opts = std::make_shared<ClosedLoopBenchOptions>();
   CLI::App* sub = bench->add_subcommand("closed-loop", "Monte-Carlo over a scenario's randomised family, every variant");
+  opts->config = AddConfigOption(
+      sub,
+      [opts](const ConfigFile& f) {
+        if (LoadConfigSection(f, "closed_loop", opts->comparison)) opts->models = opts->comparison.models;
+      },
+      "closed_loop");
   sub->add_option("--scenario", opts->scenario, "Scenario with a family: name or .json file")->capture_default_str();
   sub->add_option("--episodes", opts->episodes, "Number of sampled episodes")->capture_default_str();
   sub->add_option("--seed", opts->seed, "Episode i uses seed + i")->capture_default_str();
@@ -433,7 +449,9 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
               "  safelane benchmark closed-loop ... --shard 3/8 --json mc-3.json     # then: safelane merge mc.json mc-*.json\n"
               "  mpirun -np 4 safelane benchmark closed-loop ... --json mc.json      # built with SAFELANE_WITH_MPI\n"
               "With --json FILE, finished episodes are journalled in FILE.partial.jsonl; FILE appears only when the\n"
-              "sweep is complete (docs/scaling.md).");
+              "sweep is complete (docs/scaling.md).\n"
+              "  safelane benchmark closed-loop --config my.json ...                 # closed_loop section (docs/configuration.md)\n"
+              "Exit codes: 0 ok, 1 run failed (or stopped by --max-new-episodes), 2 bad command line, 3 bad input file or value.");
   sub->callback([opts, &run] { run = [opts] { return RunBenchmark(*opts); }; });
 });
 

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/sim/dataset.hpp"
 
 namespace safelane::cli {
@@ -49,8 +50,11 @@ static const SubcommandRegistrar kGenerateDataset("generate-dataset", [](CLI::Ap
   sub->add_option("--truck-fraction", o->truck_fraction, "Range of truck shares: MIN MAX")->expected(2)->capture_default_str();
   sub->add_option("--braking-events", o->data.braking_events_per_episode, "Random braking events per episode")
       ->capture_default_str();
-  sub->add_flag("--quiet", o->quiet, "Print nothing on success");
-  sub->footer("Example:\n  safelane generate-dataset --out data/sim --seed 1 --episodes 20");
+  AddVerbosityFlags(sub, o->quiet);
+  sub->footer(HelpFooter(
+      "  safelane generate-dataset --out data/sim --seed 1 --episodes 20      # the data set of lstm-sim, nio-sim\n"
+      "  safelane generate-dataset --out data/small --episodes 2 --duration 60  # a quick one for trying train\n"
+      "The settings and the seed are recorded in <out>/manifest.json and <out>/README.md."));
   sub->callback([o, &run] { run = [o] { return RunGenerate(*o); }; });
 });
 

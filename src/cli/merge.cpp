@@ -42,6 +42,8 @@ int RunMerge(const MergeOptions& o) {
   for (const auto& e : m.shard_executions)
     if (e.is_object() && e.contains("wall_s") && e["wall_s"].is_number()) wall_s += e["wall_s"].get<double>();
   out["provenance"] = m.provenance;
+  // The shards' recorded configuration (the same in all: it is part of the sweep's identity).
+  if (!shards.empty() && shards.front().second.contains("config")) out["config"] = shards.front().second["config"];
   out["execution"] = {{"merged_shards", static_cast<int>(shards.size())}, {"shards", m.shard_executions},
                       {"wall_s", wall_s}};
   out["wall_s"] = wall_s;  // total over the shards
