@@ -16,6 +16,7 @@ option(SAFELANE_BUILD_TESTS "Build the test suite" ON)
 option(SAFELANE_BUILD_EXAMPLES "Build the examples" ON)
 option(SAFELANE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(SAFELANE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SAFELANE_FUZZ "Build the libFuzzer harnesses (clang only; instruments the whole tree, tests/fuzz)" OFF)
 option(SAFELANE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

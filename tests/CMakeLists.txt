@@ -15,11 +15,15 @@ function(safelane_add_test name)
     ENVIRONMENT "SAFELANE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-foreach(module core dynamics prediction safety planning control sim analysis closed_loop cli scale)
+foreach(module core dynamics prediction safety planning control sim analysis closed_loop cli reliability scale)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+if(SAFELANE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # Install the package into the build tree and build a consumer project against it: the
 # example of examples/use_installed/project.

@@ -47,6 +47,9 @@ int RunPlant(const PlantOptions& o) {
   detail::RequirePositive(o.duration_s, "--duration");
   detail::RequireInRange(o.dt_s, 1e-4, 1.0, "--dt");
   detail::RequireInRange(o.brake_decel_mps2, 0.0, 12.0, "--brake");
+  // Every sample is kept in memory and written: bound the count (1e6 samples is ~200 MB of CSV).
+  if (o.duration_s / o.dt_s > 1e6)
+    throw InvalidParameter("--duration", "--duration / --dt must be at most 1e6 steps, got " + std::to_string(o.duration_s / o.dt_s));
   const VehicleParameters params = VehicleParameters::Bmw320i();
   DynamicBicycleOptions dyn_opt;
   dyn_opt.tyre_model = TyreModelFromString(o.tyre);

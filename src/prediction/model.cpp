@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <climits>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -44,12 +47,37 @@ void ArchitectureOptions::Validate(const std::string& prefix) const {
   pos(encoder_hidden, "encoder_hidden");
   pos(decoder_hidden, "decoder_hidden");
   pos(classifier_hidden, "classifier_hidden");
+  // Upper bounds: far above any useful size, low enough that a corrupt file cannot make the
+  // loader allocate gigabytes (project choice).
+  auto at_most = [&](int v, int hi, const char* f) {
+    if (v > hi) throw InvalidParameter(prefix + "." + f, "must be at most " + std::to_string(hi) + ", got " + std::to_string(v));
+  };
+  at_most(history_steps, 1000, "history_steps");
+  at_most(future_steps, 1000, "future_steps");
+  at_most(nio_delays, 1000, "nio_delays");
+  at_most(nio_hidden, 4096, "nio_hidden");
+  at_most(encoder_hidden, 4096, "encoder_hidden");
+  at_most(decoder_hidden, 4096, "decoder_hidden");
+  at_most(classifier_hidden, 4096, "classifier_hidden");
   detail::RequirePositive(period_s, prefix + ".period_s");
   if (nio_delays > history_steps) throw InvalidParameter(prefix + ".nio_delays", "must not exceed history_steps");
   if (features != kFeatureCount) throw InvalidParameter(prefix + ".features", "must be " + std::to_string(kFeatureCount));
 }
 
 namespace {
+
+// An integer field of a model file: a JSON integer within [lo, hi] (a float or a huge value
+// would otherwise be cast to int unchecked).
+int IntField(const json& j, const char* key, long long lo, long long hi) {
+  const json& v = j.at(key);
+  if (!v.is_number_integer()) throw InvalidParameter(key, "must be an integer, got " + v.dump());
+  const long long x = v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(hi)
+                          ? hi + 1
+                          : v.get<long long>();
+  if (x < lo || x > hi)
+    throw InvalidParameter(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + v.dump());
+  return static_cast<int>(x);
+}
 
 std::uint64_t Fnv1a64(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
@@ -87,18 +115,18 @@ json ProtocolToJson(const ProtocolOptions& p) {
 ProtocolOptions ProtocolFromJson(const json& j) {
   ProtocolOptions p;
   p.frame_period_s = j.at("frame_period_s");
-  p.frame_stride = j.at("frame_stride");
-  p.history_steps = j.at("history_steps");
-  p.future_steps = j.at("future_steps");
+  p.frame_stride = IntField(j, "frame_stride", 1, 100000);
+  p.history_steps = IntField(j, "history_steps", 1, 100000);
+  p.future_steps = IntField(j, "future_steps", 1, 100000);
   p.min_lane_dwell_s = j.at("min_lane_dwell_s");
   p.intention_horizon_s = j.at("intention_horizon_s");
   p.heading_window_s = j.at("heading_window_s");
   p.max_gap_rate_mps = j.at("max_gap_rate_mps");
   p.train_fraction = j.at("train_fraction");
   p.validation_fraction = j.at("validation_fraction");
-  p.split_seed = j.at("split_seed");
+  p.split_seed = j.at("split_seed").get<std::uint64_t>();
   const json& h = j.at("highway");
-  p.highway.lane_count = h.at("lane_count");
+  p.highway.lane_count = IntField(h, "lane_count", 1, 100);
   p.highway.lane_width_m = h.at("lane_width_m");
   p.highway.first_lane_center_y_m = h.at("first_lane_center_y_m");
   p.highway.reference_y_m = h.at("reference_y_m");
@@ -114,15 +142,15 @@ json ArchitectureToJson(const ArchitectureOptions& a) {
 
 ArchitectureOptions ArchitectureFromJson(const json& j) {
   ArchitectureOptions a;
-  a.features = j.at("features");
-  a.history_steps = j.at("history_steps");
-  a.future_steps = j.at("future_steps");
+  a.features = IntField(j, "features", INT_MIN, INT_MAX);  // range checked by Validate
+  a.history_steps = IntField(j, "history_steps", INT_MIN, INT_MAX);  // range checked by Validate
+  a.future_steps = IntField(j, "future_steps", INT_MIN, INT_MAX);  // range checked by Validate
   a.period_s = j.at("period_s");
-  a.nio_delays = j.at("nio_delays");
-  a.nio_hidden = j.at("nio_hidden");
-  a.encoder_hidden = j.at("encoder_hidden");
-  a.decoder_hidden = j.at("decoder_hidden");
-  a.classifier_hidden = j.at("classifier_hidden");
+  a.nio_delays = IntField(j, "nio_delays", INT_MIN, INT_MAX);  // range checked by Validate
+  a.nio_hidden = IntField(j, "nio_hidden", INT_MIN, INT_MAX);  // range checked by Validate
+  a.encoder_hidden = IntField(j, "encoder_hidden", INT_MIN, INT_MAX);  // range checked by Validate
+  a.decoder_hidden = IntField(j, "decoder_hidden", INT_MIN, INT_MAX);  // range checked by Validate
+  a.classifier_hidden = IntField(j, "classifier_hidden", INT_MIN, INT_MAX);  // range checked by Validate
   return a;
 }
 
@@ -174,16 +202,25 @@ PredictionModel LoadModel(const std::string& path) {
     if (Hex(Fnv1a64(content.dump())) != expected)
       throw InputError(path, 0, "corrupt model file: checksum mismatch (expected " + expected + ", content gives " +
                                     Hex(Fnv1a64(content.dump())) + ")");
-    PredictionModel m(ModelKindFromString(content.at("kind")), ArchitectureFromJson(content.at("architecture")));
-    m.architecture.Validate();
+    // Validated before the networks are allocated: a negative or huge size must not reach Eigen.
+    const ArchitectureOptions architecture = ArchitectureFromJson(content.at("architecture"));
+    architecture.Validate();
+    PredictionModel m(ModelKindFromString(content.at("kind")), architecture);
     m.name = content.at("name");
     m.protocol = ProtocolFromJson(content.at("protocol"));
+    m.protocol.Validate("protocol");
     m.normalisation.input_mean = content.at("normalisation").at("input_mean").get<std::vector<double>>();
     m.normalisation.input_std = content.at("normalisation").at("input_std").get<std::vector<double>>();
     m.normalisation.target_scale_m = content.at("normalisation").at("target_scale_m");
     if (static_cast<int>(m.normalisation.input_mean.size()) != m.architecture.features ||
         static_cast<int>(m.normalisation.input_std.size()) != m.architecture.features)
       throw InputError(path, 0, "normalisation does not match the architecture's feature count");
+    for (std::size_t i = 0; i < m.normalisation.input_std.size(); ++i)
+      if (!(m.normalisation.input_std[i] > 0.0) || !std::isfinite(m.normalisation.input_std[i]) ||
+          !std::isfinite(m.normalisation.input_mean[i]))
+        throw InputError(path, 0, "normalisation.input_std[" + std::to_string(i) + "] must be positive and finite (mean finite)");
+    if (!(m.normalisation.target_scale_m > 0.0) || !std::isfinite(m.normalisation.target_scale_m))
+      throw InputError(path, 0, "normalisation.target_scale_m must be positive and finite");
     m.training_json = content.at("training").dump();
     m.metrics_json = content.at("metrics").dump();
     const json& weights = content.at("parameters");
@@ -201,7 +238,12 @@ PredictionModel LoadModel(const std::string& path) {
       const json& v = w.at("values");
       if (static_cast<Eigen::Index>(v.size()) != p->value.size())
         throw InputError(path, 0, "weight block '" + p->name + "' has the wrong number of values");
-      for (Eigen::Index i = 0; i < p->value.size(); ++i) p->value.data()[i] = static_cast<float>(v[i].get<double>());
+      for (Eigen::Index i = 0; i < p->value.size(); ++i) {
+        const double x = v[i].get<double>();
+        if (!(std::abs(x) <= std::numeric_limits<float>::max()))  // also rejects NaN; a float cannot hold it
+          throw InputError(path, 0, "weight block '" + p->name + "' value " + std::to_string(i) + " is not a finite float");
+        p->value.data()[i] = static_cast<float>(x);
+      }
     }
     return m;
   } catch (const json::exception& e) {

@@ -190,8 +190,15 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     speed_sum += ego_row.point.speed_mps;
     solve_ms.push_back(s.solve_ms);
     iterations.push_back(s.iterations);
-    if (l.stats.fallback != MpcFallback::kNone) ++m.fallbacks;
-    if (!IsSolved(l.stats.status)) ++m.unsolved;
+    if (l.stats.fallback != MpcFallback::kNone) {
+      ++m.fallbacks;
+      ++m.fallback_kinds[ToString(l.stats.fallback)];
+    }
+    if (!IsSolved(l.stats.status)) {
+      ++m.unsolved;
+      ++m.mpc_faults[ToString(l.stats.status)];
+    }
+    if (l.prediction_faults > 0) ++m.prediction_fault_steps;
     if (!std::isfinite(m.lane_change_completion_s) && scenario.ego.target_lane != scenario.ego.lane &&
         s.t_s >= scenario.ego.target_lane_time_s && s.lane == scenario.ego.target_lane &&
         std::abs(s.ego.y_m - road.LaneCenterY(scenario.ego.target_lane)) < options.lane_centre_tolerance_m)
@@ -229,6 +236,8 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
   m.iterations_median = Quantile(iterations, 0.5);
   m.lane_change_aborts = controller.aborts();
+  m.termination = run.episode.termination;
+  m.left_road = run.episode.left_road;
   m.wall_s = run.episode.wall_s;
   m.realtime_factor = run.episode.wall_s > 0 ? run.episode.simulated_s / run.episode.wall_s : 0.0;
   return run;
@@ -258,6 +267,11 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"fallbacks", m.fallbacks},
           {"unsolved", m.unsolved},
           {"lane_change_aborts", m.lane_change_aborts},
+          {"termination", m.termination},
+          {"left_road", m.left_road},
+          {"mpc_faults", m.mpc_faults},
+          {"fallback_kinds", m.fallback_kinds},
+          {"prediction_fault_steps", m.prediction_fault_steps},
           {"wall_s", m.wall_s},
           {"realtime_factor", m.realtime_factor}};
 }

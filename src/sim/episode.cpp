@@ -92,7 +92,20 @@ EpisodeResult RunEpisode(const Scenario& scenario, EgoController& controller, co
     if (!pr.ok) {
       res.completed = false;
       res.status = "plant: " + pr.message;
+      res.termination = "plant-failure";
       break;
+    }
+    if (!res.left_road && !world.highway().OnRoad(plant.state().y_m)) {
+      res.left_road = true;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "left the road at t = %.2f s (y = %.3f m, road edges %.3f .. %.3f m)", (k + 1) * dt,
+                    plant.state().y_m, world.highway().RightEdgeY(), world.highway().LeftEdgeY());
+      res.status = buf;
+      if (options.stop_on_leaving_road) {
+        res.completed = false;
+        res.termination = "left-road";
+        break;
+      }
     }
     bool ego_hit = false;
     for (const Collision& c : world.collisions()) ego_hit |= c.first_id == kEgoId;
@@ -101,6 +114,7 @@ EpisodeResult RunEpisode(const Scenario& scenario, EgoController& controller, co
       res.status = "collision";
       if (options.stop_on_collision) {
         res.completed = false;
+        res.termination = "collision";
         break;
       }
     }
@@ -138,6 +152,8 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
           {"controller", r.controller},
           {"completed", r.completed},
           {"status", r.status},
+          {"termination", r.termination},
+          {"left_road", r.left_road},
           {"ego_collided", r.ego_collided},
           {"min_ego_gap_m", std::isfinite(r.min_ego_gap_m) ? json(r.min_ego_gap_m) : json(nullptr)},
           {"collisions", collisions},

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "safelane/core/error.hpp"
+#include "safelane/prediction/predictors.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
 
@@ -50,6 +51,7 @@ void MpcControllerOptions::Validate(const std::string& prefix) const {
   detail::RequirePositive(obstacle_range_m, prefix + ".obstacle_range_m");
   detail::RequireInRange(abort_safe_distance_fraction, 0.0, 1.0, prefix + ".abort_safe_distance_fraction");
   detail::RequirePositive(abort_check_step_s, prefix + ".abort_check_step_s");
+  detail::RequirePositive(max_plausible_speed_mps, prefix + ".max_plausible_speed_mps");
 }
 
 MpcController::MpcController(std::shared_ptr<const Predictor> predictor, const MpcControllerOptions& options)
@@ -80,7 +82,8 @@ void MpcController::Reset() {
   log_.clear();
 }
 
-std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, const std::vector<double>& times) const {
+std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, const std::vector<double>& times,
+                                                 MpcStepLog& log) const {
   PredictionScene near;
   near.time_s = obs.scene->time_s;
   near.highway = obs.scene->highway;
@@ -88,7 +91,48 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
     if (!a.samples.empty() && std::abs(a.present().state.x_m - obs.ego.x_m) <= options_.obstacle_range_m)
       near.agents.push_back(a);
   if (near.agents.empty()) return {};
-  return predictor_->PredictAll(near, times);
+  // A predictor's output is checked before the MPC sees it: a non-finite or absurd forecast
+  // would make every solve fail (or plan against a phantom); the vehicle's constant-velocity
+  // forecast from its observed present replaces it, and the step log counts it. A predictor
+  // that fails outright (a network producing NaN cannot build its Trajectory, which rejects
+  // non-finite points, and throws) is replaced for every vehicle of the step.
+  const ConstantVelocityPredictor cv;
+  std::vector<VehicleTrack> out;
+  try {
+    out = predictor_->PredictAll(near, times);
+  } catch (const std::exception& e) {
+    log.prediction_faults = static_cast<int>(near.agents.size());
+    log.prediction_fault = std::string("predictor failed: ") + e.what();
+    return cv.PredictAll(near, times);
+  }
+  if (out.size() != near.agents.size()) {
+    log.prediction_faults = static_cast<int>(near.agents.size());
+    log.prediction_fault = "predictor returned " + std::to_string(out.size()) + " tracks for " +
+                           std::to_string(near.agents.size()) + " vehicles";
+    out = cv.PredictAll(near, times);
+    return out;
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const TrajectoryPoint& p0 = near.agents[i].present().state;
+    const std::vector<TrajectoryPoint>& pts = out[i].trajectory.points();
+    std::string why;
+    if (pts.size() != times.size()) why = "has " + std::to_string(pts.size()) + " points, expected " + std::to_string(times.size());
+    for (std::size_t k = 0; why.empty() && k < pts.size(); ++k) {
+      const TrajectoryPoint& p = pts[k];
+      const double lead = times[k] - p0.t_s;
+      if (!std::isfinite(p.t_s + p.x_m + p.y_m + p.heading_rad + p.speed_mps + p.accel_mps2))
+        why = "non-finite value at t = " + std::to_string(times[k]) + " s";
+      else if (std::abs(p.t_s - times[k]) > 1e-6)
+        why = "point " + std::to_string(k) + " at t = " + std::to_string(p.t_s) + " s, expected " + std::to_string(times[k]);
+      else if (std::hypot(p.x_m - p0.x_m, p.y_m - p0.y_m) > options_.max_plausible_speed_mps * lead + 5.0 ||
+               std::abs(p.speed_mps) > options_.max_plausible_speed_mps)
+        why = "implausible motion at t = " + std::to_string(times[k]) + " s";
+    }
+    if (why.empty()) continue;
+    if (log.prediction_faults++ == 0) log.prediction_fault = "vehicle " + std::to_string(near.agents[i].id) + ": " + why;
+    out[i] = cv.Predict(near, i, times);
+  }
+  return out;
 }
 
 void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted, MpcStepLog& log) {
@@ -198,7 +242,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   MpcStepLog log;
   log.t_s = obs.time_s;
   log.ego = obs.ego;
-  log.predictions = Predict(obs, times);
+  log.predictions = Predict(obs, times, log);
   Decide(obs, log.predictions, log);
 
   MpcSolution sol;

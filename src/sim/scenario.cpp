@@ -307,6 +307,8 @@ Scenario ParseScenarioText(const std::string& text, const std::string& source) {
     long line = 1;
     for (std::size_t i = 0; i < std::min<std::size_t>(e.byte, text.size()); ++i) line += text[i] == '\n';
     throw InputError(source, line, std::string("invalid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large for a double
+    throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
   }
   return ParseScenario(j, source);
 }

@@ -3,6 +3,7 @@
 // (variants "lstm", "nio", "cv", "oracle"), and per episode the metrics of the risk index and
 // the surrogate safety measures, the prediction error along the episode and the MPC's timing.
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -67,6 +68,15 @@ struct EpisodeMetrics {
   int fallbacks = 0;          ///< steps whose input came from a fallback
   int unsolved = 0;           ///< steps whose solve did not converge (fallback or not)
   int lane_change_aborts = 0;
+  /// What went wrong during the episode (docs/reliability.md): EpisodeResult::termination,
+  /// the number of steps of each unsolved MPC status (ToString(MpcStatus): "iteration_limit",
+  /// "time_limit", "numerical_error", ...), of each fallback, and of steps whose prediction had
+  /// to be replaced (non-finite or absurd tracks).
+  std::string termination = "completed";
+  std::map<std::string, int> mpc_faults;
+  std::map<std::string, int> fallback_kinds;
+  int prediction_fault_steps = 0;
+  bool left_road = false;
   double wall_s = 0.0;
   double realtime_factor = 0.0;  ///< simulated seconds per wall second
 };

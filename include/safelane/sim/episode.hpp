@@ -42,6 +42,9 @@ struct EpisodeOptions {
   ObserverOptions observer;
   EgoPlantOptions plant;          ///< period_s is overridden by the scenario's time_step_s
   bool stop_on_collision = false; ///< end the episode at the ego's first contact
+  /// End the episode when the ego's centre leaves the road (beyond a road edge): the traffic
+  /// model has no off-road, so nothing after it means anything (docs/reliability.md).
+  bool stop_on_leaving_road = true;
   bool record = true;
   /// Called after every step (metrics such as RAI hook in here).
   std::function<void(const EpisodeStepInfo&)> on_step;
@@ -53,6 +56,12 @@ struct EpisodeResult {
   std::uint64_t seed = 0;
   bool completed = false;          ///< reached duration_s without a plant failure
   std::string status = "ok";       ///< "ok", "collision", or the CVODE message
+  /// How the episode ended: "completed" (reached duration_s; collisions are in ego_collided),
+  /// "collision" (stopped at the ego's first contact, stop_on_collision), "plant-failure"
+  /// (CVODE could not integrate the step: status has its message), "left-road" (the ego's
+  /// centre left the road, stop_on_leaving_road).
+  std::string termination = "completed";
+  bool left_road = false;          ///< the ego's centre was beyond a road edge at some step
   double simulated_s = 0.0;
   double wall_s = 0.0;
   double traffic_wall_s = 0.0;     ///< wall time spent in the traffic model (TrafficWorld::Step)

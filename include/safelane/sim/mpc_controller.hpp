@@ -41,6 +41,12 @@ struct MpcControllerOptions {
   double obstacle_range_m = 150.0;  ///< vehicles farther than this (along x) are not given to the MPC
   double abort_safe_distance_fraction = 0.7;  ///< abort below this share of the safe distance (project choice)
   double abort_check_step_s = 0.2;  ///< spacing of the abort check along the rest of the path
+  /// A predicted track is rejected (and replaced by a constant-velocity prediction from the
+  /// vehicle's observed present) when the predictor throws (all tracks of the step), returns
+  /// the wrong number of tracks, a point is non-finite, its times are not the MPC's grid,
+  /// or it moves farther from the present position than this speed times the lead time (plus
+  /// 5 m): no road vehicle does. Project choice, above any speed a scenario allows (60 m/s).
+  double max_plausible_speed_mps = 80.0;
   void Validate(const std::string& prefix = "mpc_controller") const;
 };
 
@@ -54,7 +60,9 @@ struct MpcStepLog {
   double rai_gap_predicted = 0.0;  ///< max over the horizon: planned ego vs predicted obstacles
   double rai_field_predicted = 0.0;
   double planner_ms = 0.0;         ///< 0 when the planner was not called
-  std::vector<VehicleTrack> predictions;  ///< what the predictor said at this step (MPC grid)
+  std::vector<VehicleTrack> predictions;  ///< what the MPC planned against (MPC grid)
+  int prediction_faults = 0;       ///< tracks the predictor got wrong (non-finite, absurd), replaced by constant velocity
+  std::string prediction_fault;    ///< what was wrong with the first of them
 };
 
 class MpcController : public EgoController {
@@ -79,7 +87,7 @@ class MpcController : public EgoController {
   int aborts() const { return aborts_; }
 
  private:
-  std::vector<VehicleTrack> Predict(const EgoObservation& obs, const std::vector<double>& times) const;
+  std::vector<VehicleTrack> Predict(const EgoObservation& obs, const std::vector<double>& times, MpcStepLog& log) const;
   void Decide(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted, MpcStepLog& log);
   /// Smallest (centre gap - fraction x safe distance) along the rest of the manoeuvre against
   /// the predicted vehicles it overlaps laterally; +inf when none.
