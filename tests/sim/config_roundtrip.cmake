@@ -3,7 +3,8 @@
 #   2. `simulate` a short scenario with it;
 #   3. `simulate` again with --config <the first run's summary.json> (its recorded configuration);
 #   4. the recorded configurations and the episode metrics (everything but wall-clock timings)
-#      must be identical, and the changed values must be in the record.
+#      must be identical, and the changed values must be in the record;
+#   5. a flag given on the command line overrides the file (--models).
 # Run with -DSAFELANE=<binary> -DWORK_DIR=<folder>.
 file(REMOVE_RECURSE ${WORK_DIR})
 file(MAKE_DIRECTORY ${WORK_DIR})
@@ -26,17 +27,22 @@ file(WRITE ${WORK_DIR}/short.json "${sc}")
 
 file(WRITE ${WORK_DIR}/cfg.json [[{
   "closed_loop": {
+    "models": "ngsim",
     "controller": {"mpc": {"weights": {"speed": 0.8}, "max_accel_mps2": 1.5}}
   }
 }]])
 
-run(simulate --scenario ${WORK_DIR}/short.json --variant cv --config ${WORK_DIR}/cfg.json --out ${WORK_DIR}/run1 --quiet)
+run(simulate --scenario ${WORK_DIR}/short.json --variant cv --config ${WORK_DIR}/cfg.json --models sim --out ${WORK_DIR}/run1 --quiet)
 run(simulate --scenario ${WORK_DIR}/short.json --variant cv --config ${WORK_DIR}/run1/summary.json --out ${WORK_DIR}/run2 --quiet)
 
 file(READ ${WORK_DIR}/run1/summary.json s1)
 file(READ ${WORK_DIR}/run2/summary.json s2)
 string(JSON w GET "${s1}" config closed_loop controller mpc weights speed)
 string(JSON a GET "${s1}" config closed_loop controller mpc max_accel_mps2)
+string(JSON models GET "${s1}" config closed_loop models)
+if(NOT models STREQUAL "sim")
+  message(FATAL_ERROR "--models sim did not override the file's \"ngsim\" (recorded: ${models})")
+endif()
 if(NOT w EQUAL 0.8 OR NOT a EQUAL 1.5)
   message(FATAL_ERROR "the recorded configuration lacks the file's values (weights.speed ${w}, max_accel_mps2 ${a})")
 endif()
