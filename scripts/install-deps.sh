@@ -10,6 +10,7 @@ packages=(
   catch2 libbenchmark-dev                            # tests, benchmarks
   python3-matplotlib                                 # figures (/usr/bin/python3)
   libopenmpi-dev openmpi-bin                         # MPI mode of benchmark closed-loop (optional at build time)
+  clang-14 libclang-rt-14-dev                        # libFuzzer harnesses (tests/fuzz, CI's fuzz step)
 )
 
 missing=()
