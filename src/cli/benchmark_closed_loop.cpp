@@ -8,6 +8,7 @@
 // `safelane merge`; under mpirun (a build with SAFELANE_WITH_MPI) the ranks share the episodes
 // and rank 0 writes the result (docs/scaling.md).
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -359,8 +360,18 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
                                      {"ipopt", b.ipopt_version}, {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
                                      {"eigen", b.eigen_version}, {"machine", MachineDescription()}};
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const nlohmann::json execution = {{"jobs", jobs},           {"mpi_ranks", mpi.size()},   {"shard", shard.ToString()},
-                                    {"resumed_episodes", resumed}, {"new_episodes", new_done}, {"wall_s", wall_s}};
+  // Peak resident memory [KiB, Linux ru_maxrss]: this process, and the largest finished worker.
+  rusage self{}, children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  const nlohmann::json execution = {{"jobs", jobs},
+                                    {"mpi_ranks", mpi.size()},
+                                    {"shard", shard.ToString()},
+                                    {"resumed_episodes", resumed},
+                                    {"new_episodes", new_done},
+                                    {"wall_s", wall_s},
+                                    {"peak_rss_kib", self.ru_maxrss},
+                                    {"peak_rss_kib_workers", children.ru_maxrss}};
   std::vector<std::string> errors;
   for (const auto& [i, j] : done)
     if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
