@@ -7,7 +7,7 @@
       lane-change-examples.png       a few changes overlaid: human, planned path, simulated vehicle
   plot_analysis.py gap-sweep RESULT.json --out DIR
       gap-sweep-<sweep>.png          heat maps over gap x relative speed: accepted, time to
-                                     complete, peak lateral acceleration, max RAI_gap
+                                     complete, peak lateral acceleration, max RAI_field
 
 Needs Debian's python3-matplotlib (/usr/bin/python3); no numpy needed beyond matplotlib's own.
 """
@@ -114,7 +114,7 @@ def gap_sweep(data, out):
         gaps = sorted({c["gap_m"] for c in cs})
         dvs = sorted({c["relative_speed_mps"] for c in cs})
         panels = [("accepted", "accepted by the planner", "RdYlGn"), ("time_to_complete_s", "delay + duration [s]", "viridis"),
-                  ("peak_lat_acc_mps2", "peak lateral acc. [m/s$^2$]", "viridis"), ("max_rai_gap", "max RAI$_{gap}$", "magma_r")]
+                  ("peak_lat_acc_mps2", "peak lateral acc. [m/s$^2$]", "viridis"), ("max_rai_field", "max RAI$_{field}$ (RAI$_{gap}$ is 0 on every accepted plan)", "magma_r")]
         fig, axes = plt.subplots(1, 4, figsize=(15, 3.6))
         for ax, (key, title, cmap) in zip(axes, panels):
             grid = [[float("nan")] * len(gaps) for _ in dvs]
@@ -124,8 +124,8 @@ def gap_sweep(data, out):
                     v = 1.0 if v else 0.0
                 grid[dvs.index(c["relative_speed_mps"])][gaps.index(c["gap_m"])] = float("nan") if v is None else v
             im = ax.imshow(grid, origin="lower", aspect="auto", cmap=cmap,
-                           vmin=0 if key in ("accepted", "max_rai_gap") else None,
-                           vmax=1 if key in ("accepted", "max_rai_gap") else None)
+                           vmin=0 if key in ("accepted", "max_rai_field") else None,
+                           vmax=1 if key == "accepted" else None)
             ax.set_xticks(range(len(gaps)))
             ax.set_xticklabels([f"{g:g}" for g in gaps], fontsize=7)
             ax.set_yticks(range(len(dvs)))
