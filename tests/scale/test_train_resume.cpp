@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "safelane/prediction/dataset.hpp"
@@ -94,5 +95,36 @@ TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights",
   }
   CHECK(History(whole) == History(resumed));
   CHECK(nlohmann::json::parse(whole.metrics_json) == nlohmann::json::parse(resumed.metrics_json));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("the resume comparison sees a checkpoint that lost its batch-order state", "[integration][scale]") {
+  // The check above can fail: resuming with the RNG state of the checkpoint replaced (as a
+  // resume that re-seeded the batch order would do) gives different weights.
+  const fs::path dir = fs::temp_directory_path() / "safelane-test-train-resume-negative";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string checkpoint = (dir / "ckpt.json").string();
+  PredictionModel whole = TrainModel(Data(), Options(ModelKind::kNio, ""));
+  int epochs_done = 0;
+  const ProgressCallback stop = [&](const TrainProgress& p) {
+    if (p.epoch_done) ++epochs_done;
+    else if (epochs_done == 1 && p.batch > 1) throw Interrupted{};
+  };
+  CHECK_THROWS_AS(TrainModel(Data(), Options(ModelKind::kNio, checkpoint), stop), Interrupted);
+  nlohmann::json c;
+  {
+    std::ifstream in(checkpoint);
+    c = nlohmann::json::parse(in);
+  }
+  c["rng"] = c["rng"].get<std::uint64_t>() ^ 1u;
+  { std::ofstream(checkpoint) << c.dump(); }
+  TrainOptions again = Options(ModelKind::kNio, checkpoint);
+  again.resume = true;
+  PredictionModel resumed = TrainModel(Data(), again);
+  const auto a = Weights(whole), b = Weights(resumed);
+  bool all_equal = true;
+  for (std::size_t k = 0; k < a.size(); ++k) all_equal = all_equal && (a[k].array() == b[k].array()).all();
+  CHECK_FALSE(all_equal);
   fs::remove_all(dir);
 }
