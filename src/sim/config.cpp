@@ -310,6 +310,7 @@ void Fields(V& v, Ref<V, MpcControllerOptions> s) {
   v("obstacle_range_m", s.obstacle_range_m);
   v("abort_safe_distance_fraction", s.abort_safe_distance_fraction);
   v("abort_check_step_s", s.abort_check_step_s);
+  v("max_plausible_speed_mps", s.max_plausible_speed_mps);
 }
 template <typename V>
 void Fields(V& v, Ref<V, ObserverOptions> s) {
@@ -349,6 +350,7 @@ void Fields(V& v, Ref<V, EpisodeOptions> s) {
   v("observer", s.observer);
   v("plant", s.plant);
   v("stop_on_collision", s.stop_on_collision);
+  v("stop_on_leaving_road", s.stop_on_leaving_road);
 }
 template <typename V>
 void Fields(V& v, Ref<V, ComparisonOptions> s) {
