@@ -8,9 +8,10 @@ cd "$(dirname "$0")/../.."
 seconds="${FUZZ_SECONDS:-60}"
 jobs="${FUZZ_JOBS:-2}"
 build="${FUZZ_BUILD_DIR:-build-fuzz}"
+cxx="${FUZZ_CXX:-clang++-14}"   # Debian 12's clang-14 (scripts/install-deps.sh)
 targets=(ngsim_official ngsim_subset scenario model)
 
-cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+cmake -S . -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSAFELANE_FUZZ=ON -DSAFELANE_SANITIZE=ON -DSAFELANE_BUILD_EXAMPLES=OFF -DSAFELANE_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build "$build" --target fuzz_targets -j "${FUZZ_BUILD_JOBS:-2}"
 
