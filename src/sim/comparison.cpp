@@ -9,6 +9,7 @@
 
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
+#include "safelane/sim/config.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
@@ -299,6 +300,7 @@ void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const
   j["variant"] = run.variant;
   j["predictor"] = run.predictor;
   j["models"] = options.models;
+  j["config"] = {{"closed_loop", ConfigToJson(options)}};  // docs/configuration.md: --config this file reruns it
   j["metrics"] = MetricsJson(run.metrics);
   WriteFileAtomically(dir + "/summary.json", [&](std::ostream& os) { os << j.dump(2) << '\n'; });
 }
