@@ -34,6 +34,7 @@ void LaneChangeComparisonOptions::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(tail_s, prefix + ".tail_s");
   detail::RequirePositive(comfort_sample_step_s, prefix + ".comfort_sample_step_s");
   detail::RequirePositive(leader_length_m, prefix + ".leader_length_m");
+  detail::RequirePositive(target_tolerance_m, prefix + ".target_tolerance_m");
   smoothing.Validate(prefix + ".smoothing");
 }
 
@@ -167,13 +168,15 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   const double xs = ref.path_start_x_m(), ys = ref.path_start_y_m();
   const double period = options.plant.period_s;
   const int steps = static_cast<int>(std::ceil((plan.end_time_s + options.tail_s) / period));
-  double se = 0.0, sh = 0.0, solve_s = 0.0;
+  double se = 0.0, sh = 0.0, s_time = 0.0, solve_s = 0.0;
   double last_ydot = std::numeric_limits<double>::quiet_NaN();
   auto record = [&](const VehicleState& st) {
     const double e_y = st.y_m - (ys + path.Y(st.x_m - xs));
     double e_psi = st.heading_rad - path.Heading(st.x_m - xs);
     e_psi = std::atan2(std::sin(e_psi), std::cos(e_psi));
     se += e_y * e_y;
+    const double e_t = st.y_m - ref.Sample(plant.time_s()).y_m;
+    s_time += e_t * e_t;
     sh += e_psi * e_psi;
     out.tracking.lateral_max_m = std::max(out.tracking.lateral_max_m, std::abs(e_y));
     out.tracking.heading_max_rad = std::max(out.tracking.heading_max_rad, std::abs(e_psi));
@@ -229,6 +232,12 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   const double n = std::max(1, out.tracking.steps);
   out.tracking.lateral_rms_m = std::sqrt(se / n);
   out.tracking.heading_rms_rad = std::sqrt(sh / n);
+  out.tracking.lateral_time_rms_m = std::sqrt(s_time / n);
+  const double target_y = h.end_y_m;
+  out.tracking.final_lateral_error_m = std::abs(plant.state().y_m - target_y);
+  out.tracking.reached_target = out.tracking.plant_ok &&
+                                out.tracking.final_lateral_error_m < options.target_tolerance_m &&
+                                plant.state().x_m >= ref.path_start_x_m() + path.length_m();
   out.tracking.mean_solve_ms = 1e3 * solve_s / std::max(1, steps);
   return out;
 }

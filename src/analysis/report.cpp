@@ -84,7 +84,9 @@ nlohmann::json LaneChangeRecordJson(const HumanLaneChange& h, const PlannedCompa
                      {"heading_rms_rad", t.heading_rms_rad}, {"heading_max_rad", t.heading_max_rad},
                      {"steps", t.steps},                     {"mpc_not_solved", t.mpc_not_solved},
                      {"mpc_fallbacks", t.mpc_fallbacks},     {"peak_lat_acc_mps2", t.peak_lat_acc_mps2},
-                     {"mean_solve_ms", t.mean_solve_ms},     {"first_failure", t.first_failure}};
+                     {"mean_solve_ms", t.mean_solve_ms},     {"first_failure", t.first_failure},
+                     {"reached_target", t.reached_target},   {"final_lateral_error_m", t.final_lateral_error_m},
+                     {"lateral_time_rms_m", t.lateral_time_rms_m}};
     j["tracked"] = Comfort(c.tracked_comfort);
   }
   if (with_paths)
@@ -95,7 +97,8 @@ nlohmann::json LaneChangeRecordJson(const HumanLaneChange& h, const PlannedCompa
 nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) {
   const char* fields[] = {"duration_s", "peak_lat_acc_mps2", "rms_lat_acc_mps2", "peak_lat_jerk_mps3"};
   std::vector<double> hv[4], pv[4], tv[4], rms, mx, hrms, hmax;
-  int tracked_comfortable = 0;
+  int tracked_comfortable = 0, reached = 0;
+  std::vector<double> rms_reached, max_reached;
   int planned = 0, tracked = 0, comfortable = 0, lower_acc = 0, lower_jerk = 0, faster = 0, rejected = 0,
       with_leader = 0, not_solved = 0, steps = 0;
   for (std::size_t i = 0; i < records.size(); ++i) {
@@ -123,6 +126,11 @@ nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) 
       hrms.push_back(Get(r, "tracking", "heading_rms_rad", i));
       hmax.push_back(Get(r, "tracking", "heading_max_rad", i));
       not_solved += static_cast<int>(Get(r, "tracking", "mpc_not_solved", i));
+      if (r["tracking"].value("reached_target", false)) {
+        ++reached;
+        rms_reached.push_back(rms.back());
+        max_reached.push_back(mx.back());
+      }
       if (r.contains("tracked") && r["tracked"].is_object()) {
         double t[4];
         for (int k = 0; k < 4; ++k) tv[k].push_back(t[k] = Get(r, "tracked", fields[k], i));
@@ -152,6 +160,8 @@ nlohmann::json SummariseLaneChanges(const std::vector<nlohmann::json>& records) 
            tv[0].empty() ? nlohmann::json(nullptr) : nlohmann::json(tracked_comfortable / static_cast<double>(tv[0].size()))},
           {"tracking_error_m", {{"rms", Stat(rms)}, {"max", Stat(mx)}}},
           {"tracking_error_heading_rad", {{"rms", Stat(hrms)}, {"max", Stat(hmax)}}},
+          {"tracking_reached_target_count", reached},
+          {"tracking_error_m_reached_target", {{"rms", Stat(rms_reached)}, {"max", Stat(max_reached)}}},
           {"tracking_rms_below_0_2_m_fraction", tracked > 0 ? nlohmann::json(tracked_below / tracked) : nlohmann::json(nullptr)},
           {"mpc_not_solved_steps", not_solved},
           {"mpc_steps", steps},

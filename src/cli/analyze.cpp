@@ -247,6 +247,8 @@ void PrintSummary(const nlohmann::json& s) {
   std::cout << "tracking error lateral: RMS median " << Fmt(te["rms"]["median"], 3) << " m, p95 " << Fmt(te["rms"]["p95"], 3)
             << " m; max median " << Fmt(te["max"]["median"], 3) << " m, p95 " << Fmt(te["max"]["p95"], 3)
             << " m; heading RMS median " << Fmt(s["tracking_error_heading_rad"]["rms"]["median"], 4) << " rad\n";
+  std::cout << "tracked changes that reached the target lane: " << s["tracking_reached_target_count"] << " of "
+            << s["tracked_count"] << "; MPC steps not solved: " << s["mpc_not_solved_steps"] << " of " << s["mpc_steps"] << "\n";
   std::cout << "planned more comfortable (lower peak lat. acc. and jerk): " << Fmt(s["planned_more_comfortable_fraction"], 3)
             << "  (acc " << Fmt(s["planned_lower_peak_lat_acc_fraction"], 3) << ", jerk "
             << Fmt(s["planned_lower_peak_lat_jerk_fraction"], 3) << ")  planned faster: " << Fmt(s["planned_faster_fraction"], 3)

@@ -58,6 +58,9 @@ TEST_CASE("analyze lane-changes on four subset tracks writes the documented resu
   CHECK(j["settings"]["smoothing"]["filter"] == "savitzky-golay");
   REQUIRE(j["tracked_count"].get<int>() >= 1);
   CHECK(j["tracking_error_m"]["rms"]["median"].get<double>() < kTrackabilityTarget_m);
+  // These four tracks change lanes at 14-21 m/s, where the MPC converges: every change executed.
+  CHECK(j["tracking_reached_target_count"] == j["tracked_count"]);
+  CHECK(j["mpc_not_solved_steps"] == 0);
   std::filesystem::remove_all(dir);
 }
 

@@ -41,6 +41,7 @@ struct LaneChangeComparisonOptions {
   double comfort_sample_step_s = 0.01;  ///< sampling of the planned path's y_tt, y_ttt
   double leader_length_m = 4.508;    ///< the leader's length when the data has none (BMW 320i as a typical car)
   bool closed_loop = true;           ///< false: plan only (no MPC)
+  double target_tolerance_m = 0.5;   ///< reached_target: final |Y - target| below this (project choice)
   /// Smoothing of the simulated vehicle's y(t) for its comfort figures: set it to the
   /// detector's, so the simulated and the human change are measured the same way.
   SavitzkyGolayOptions smoothing;
@@ -66,6 +67,12 @@ struct TrackingError {
   double peak_lat_acc_mps2 = 0.0;  ///< of the simulated vehicle (road frame, differences of dY/dt)
   double mean_solve_ms = 0.0;
   std::string first_failure;  ///< status and message of the first solve that did not succeed
+  /// The change was executed: at the end of the run the vehicle is within
+  /// `LaneChangeComparisonOptions::target_tolerance_m` of the target offset and has passed the
+  /// plan's end (the path error alone does not show a vehicle that braked in lane).
+  bool reached_target = false;
+  double final_lateral_error_m = 0.0;  ///< |Y(end) - target y|
+  double lateral_time_rms_m = 0.0;     ///< RMS of Y(t) - y_ref(t): the error against the time-parametrised reference
 };
 
 /// One sample of the overlay figures (local frame: x from the human's start).
