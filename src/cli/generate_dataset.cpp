@@ -1,6 +1,8 @@
 // `safelane generate-dataset`: randomised multi-lane IDM/MOBIL traffic written as thousands of
 // vehicle tracks in the per-vehicle format of the NGSIM US-101 metric subset, for training the
 // simulation predictors (lstm-sim, nio-sim, intention-sim). See docs/simulation.md.
+#include <chrono>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 
@@ -22,7 +24,15 @@ struct GenerateOptions {
 int RunGenerate(GenerateOptions o) {
   o.data.density_veh_per_km_lane = {o.density.at(0), o.density.at(1)};
   o.data.truck_fraction = {o.truck_fraction.at(0), o.truck_fraction.at(1)};
-  const DatasetStats st = GenerateDataset(o.out_dir, o.data);
+  const bool tty = ShowProgress(o.quiet);
+  const auto start = std::chrono::steady_clock::now();
+  const DatasetStats st = GenerateDataset(o.out_dir, o.data, [&](int done, int total) {
+    if (!tty) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "\r\033[Kepisode %d/%d  %.0f s elapsed, ~%.0f s left", done, total, elapsed,
+                 elapsed / done * (total - done));
+    if (done == total) std::fputc('\n', stderr);
+  });
   if (!o.quiet) {
     std::cout << "generate-dataset: " << st.episodes << " episodes, " << st.tracks << " tracks, " << st.rows
               << " rows, " << st.lane_changes << " lane changes, " << st.collisions << " contacts\n"

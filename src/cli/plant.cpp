@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/math.hpp"
@@ -16,6 +17,7 @@
 #include "safelane/dynamics/dynamic_bicycle.hpp"
 #include "safelane/dynamics/kinematic_bicycle.hpp"
 #include "safelane/dynamics/open_loop.hpp"
+#include "safelane/sim/config.hpp"
 
 namespace safelane::cli {
 
@@ -32,6 +34,8 @@ struct PlantOptions {
   double dt_s = 0.01;
   std::string tyre = "pacejka";
   bool quiet = false;
+  VehicleParameters vehicle = VehicleParameters::Bmw320i();  ///< --config's "vehicle" section
+  std::shared_ptr<ConfigState> config;
 };
 
 // A full sine period of steering (left then right: one lane change), then hard braking.
@@ -43,6 +47,7 @@ ControlInput Manoeuvre(const PlantOptions& o, double t) {
 }
 
 int RunPlant(const PlantOptions& o) {
+  if (o.config) o.config->Check();
   detail::RequirePositive(o.speed_mps, "--speed");
   detail::RequirePositive(o.duration_s, "--duration");
   detail::RequireInRange(o.dt_s, 1e-4, 1.0, "--dt");
@@ -50,7 +55,7 @@ int RunPlant(const PlantOptions& o) {
   // Every sample is kept in memory and written: bound the count (1e6 samples is ~200 MB of CSV).
   if (o.duration_s / o.dt_s > 1e6)
     throw InvalidParameter("--duration", "--duration / --dt must be at most 1e6 steps, got " + std::to_string(o.duration_s / o.dt_s));
-  const VehicleParameters params = VehicleParameters::Bmw320i();
+  const VehicleParameters& params = o.vehicle;  // validated by LoadConfigSection when --config set it
   DynamicBicycleOptions dyn_opt;
   dyn_opt.tyre_model = TyreModelFromString(o.tyre);
   const DynamicBicycle dynamic(params, dyn_opt);
@@ -111,12 +116,11 @@ int RunPlant(const PlantOptions& o) {
                    {"max_dynamic_vs_kinematic_deviation_before_braking_m", max_dev}, {"stop_time_s", stop_time},
                    {"stop_position_m", stop_x}, {"cvode_steps", rd.last.steps},
                    {"cvode_rhs_evaluations", rd.last.rhs_evaluations}}},
-      {"provenance", {{"version", GetBuildInfo().version}, {"commit", GetBuildInfo().commit},
-                      {"compiler", GetBuildInfo().compiler}, {"sundials", GetBuildInfo().sundials_version},
-                      {"eigen", GetBuildInfo().eigen_version}, {"machine", MachineDescription()}}}};
+      {"config", {{"vehicle", ConfigToJson(params)}}},
+      {"provenance", ProvenanceJson()}};
   WriteFileAtomically(o.out_dir + "/summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
   if (!o.quiet) {
-    std::cout << std::fixed << std::setprecision(3) << "plant: BMW 320i, " << o.tyre << " tyres, " << o.speed_mps
+    std::cout << std::fixed << std::setprecision(3) << "plant: " << params.name << ", " << o.tyre << " tyres, " << o.speed_mps
               << " m/s, steering pulse then " << o.brake_decel_mps2 << " m/s^2 braking\n"
               << "  lateral offset after the pulse   " << last.x(1) << " m\n"
               << "  peak lateral acceleration        " << max_lat_acc << " m/s^2\n"
@@ -132,14 +136,18 @@ int RunPlant(const PlantOptions& o) {
 static const SubcommandRegistrar kPlant("plant", [](CLI::App& app, Runner& run) {
   auto opts = std::make_shared<PlantOptions>();
   CLI::App* sub = app.add_subcommand("plant", "Open-loop vehicle-model simulation (CVODE): steering pulse, then an emergency stop");
+  opts->config = AddConfigOption(
+      sub, [opts](const ConfigFile& f) { LoadConfigSection(f, "vehicle", opts->vehicle); }, "vehicle");
   sub->add_option("--out", opts->out_dir, "Output folder (plant.csv, summary.json)")->capture_default_str();
   sub->add_option("--speed", opts->speed_mps, "Initial speed [m/s]")->capture_default_str();
   sub->add_option("--brake", opts->brake_decel_mps2, "Braking deceleration [m/s^2]")->capture_default_str();
   sub->add_option("--duration", opts->duration_s, "Simulated time [s]")->capture_default_str();
   sub->add_option("--dt", opts->dt_s, "Output and input-hold interval [s]")->capture_default_str();
   sub->add_option("--tyre", opts->tyre, "Tyre model")->check(CLI::IsMember({"linear", "fiala", "pacejka"}))->capture_default_str();
-  sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
-  sub->footer("Example:\n  safelane plant --tyre fiala --speed 20 --out results/plant");
+  AddVerbosityFlags(sub, opts->quiet);
+  sub->footer(HelpFooter("  safelane plant --tyre fiala --speed 20 --out results/plant\n"
+                         "  safelane config --defaults vehicle > car.json   # edit, then:\n"
+                         "  safelane plant --config car.json --out results/plant-car"));
   sub->callback([opts, &run] { run = [opts] { return RunPlant(*opts); }; });
 });
 

@@ -57,7 +57,8 @@ void DatasetOptions::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".road_length_m", "too many vehicles per episode (at most 998): shorten the road or lower the density");
 }
 
-DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& o) {
+DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& o,
+                             const std::function<void(int, int)>& on_episode) {
   o.Validate();
   const auto start = Clock::now();
   namespace fs = std::filesystem;
@@ -197,6 +198,7 @@ DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& o
                              {"vehicles", world.agents().size()}, {"lane_changes", episode_changes},
                              {"collisions", world.collisions().size()}, {"contacts", contacts}});
     ++st.episodes;
+    if (on_episode) on_episode(st.episodes, o.episodes);
   }
   st.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
 

@@ -11,6 +11,7 @@
 // random truck share, drivers drawn from DriverDistribution, MOBIL lane changes, a few random
 // braking events; a warm-up that is not recorded, then `duration_s` recorded at 10 Hz.
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "safelane/sim/random.hpp"
@@ -49,6 +50,8 @@ struct DatasetStats {
 /// Writes out_dir/tracks/<Vehicle_ID>.csv, out_dir/README.md and out_dir/manifest.json
 /// (settings, seed, statistics, provenance). Vehicle_ID = 1000 * (episode + 1) + agent id.
 /// Throws InvalidParameter for bad options, std::runtime_error if a file cannot be written.
-DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& options);
+/// `on_episode(done, total)`, if given, is called after each finished episode (progress displays).
+DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& options,
+                             const std::function<void(int, int)>& on_episode = {});
 
 }  // namespace safelane
