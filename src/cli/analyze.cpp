@@ -420,7 +420,7 @@ static const SubcommandRegistrar kAnalyzeLaneChanges("analyze lane-changes", [](
   sub->add_option("--threshold-mps", o->threshold_mps, "Lateral speed that marks start and end")->capture_default_str();
   sub->add_flag("!--no-closed-loop", o->closed_loop, "Plan only, no MPC tracking");
   sub->add_flag("!--no-plot", o->plot, "Do not run scripts/plot_analysis.py");
-  sub->add_flag("--quiet", o->quiet, "No table");
+  sub->add_flag("-q,--quiet", o->quiet, "No table");
   sub->callback([o, &run] { run = [o] { return RunLaneChanges(*o); }; });
 });
 
@@ -435,7 +435,7 @@ static const SubcommandRegistrar kAnalyzeGapSweep("analyze gap-sweep", [](CLI::A
   sub->add_option("--relative-speeds", o->relative_speeds_mps, "Relative speeds to sweep, m/s (other - ego)")->delimiter(',');
   sub->add_option("--sweeps", o->sweeps, "Which sweeps: lead, lag, leader")->delimiter(',');
   sub->add_flag("!--no-plot", o->plot, "Do not run scripts/plot_analysis.py");
-  sub->add_flag("--quiet", o->quiet, "No table");
+  sub->add_flag("-q,--quiet", o->quiet, "No table");
   sub->callback([o, &run] { run = [o] { return RunGapSweepCli(*o); }; });
 });
 
