@@ -6,6 +6,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
+#include "cli/evaluation_shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
@@ -17,7 +18,7 @@ namespace safelane::cli {
 namespace {
 
 struct EvaluateOptions {
-  std::string data, model, split = "test", json;
+  std::string data, model, split = "test", json, shard;
   bool quiet = false;
   ProtocolOptions protocol;  ///< --config's protocol section (for cv and ca; a network uses its own)
   std::shared_ptr<ConfigState> config;
@@ -38,17 +39,32 @@ int RunEvaluate(const EvaluateOptions& o) {
   ProtocolOptions protocol = o.protocol;
   if (auto* net = dynamic_cast<const NetworkPredictor*>(predictor.get())) protocol = net->model().protocol;
   const Dataset data = LoadDataset(o.data, protocol);
-  const EvaluationResult r = Evaluate(*predictor, data, split);
-  if (!o.quiet) std::cout << FormatEvaluationTable(r);
+  EvaluationOptions eo;
+  const ShardSpec shard = o.shard.empty() ? ShardSpec{} : ShardSpec::Parse(o.shard);
+  if (!shard.whole() && o.json.empty()) throw InvalidParameter("--shard", "needs --json FILE (the shard's partial result)");
+  eo.shard_index = shard.index;
+  eo.shard_count = shard.count;
+  const EvaluationResult r = Evaluate(*predictor, data, split, eo);
+  if (!o.quiet) std::cout << (shard.whole() ? "" : "shard " + shard.ToString() + " (partial): ") << FormatEvaluationTable(r);
   if (!o.json.empty()) {
-    nlohmann::json j = nlohmann::json::parse(EvaluationToJsonText(r));
-    j["data"] = o.data;
-    j["model_source"] = o.model;
-    j["settings"] = {{"split", o.split}};
-    // The effective protocol (a network's own, else the configuration's): rerun with
-    // `safelane evaluate --config <this file> --data ... --model ...`.
-    j["config"] = {{"protocol", ConfigToJson(protocol)}};
-    j["provenance"] = ProvenanceJson();
+    // What makes two shards one evaluation. The effective protocol (a network's own, else the
+    // configuration's) is in config: rerun with `safelane evaluate --config <this file> ...`.
+    const nlohmann::json identity = {{"model", r.model},
+                                     {"model_source", o.model},
+                                     {"data", o.data},
+                                     {"tracks", data.tracks.size()},
+                                     {"settings", {{"split", o.split}}},
+                                     {"horizons_s", eo.horizons_s},
+                                     {"sample_period_s", data.options.sample_period_s()},
+                                     {"config", {{"protocol", ConfigToJson(protocol)}}},
+                                     {"commit", GetBuildInfo().commit}};
+    nlohmann::json j;
+    if (shard.whole()) {
+      j = EvaluationResultJson(r, identity);
+    } else {
+      j = {{"format", kEvaluationShardFormat}, {"shard", shard.ToString()}, {"identity", identity},
+           {"sums", EvaluationSumsToJson(r.sums)}, {"wall_time_s", r.seconds}, {"provenance", ProvenanceJson()}};
+    }
     WriteFileAtomically(o.json, [&](std::ostream& os) { os << j.dump(2) << '\n'; });
     if (!o.quiet) std::cout << "wrote " << o.json << "\n";
   }
@@ -66,11 +82,15 @@ static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner&
   sub->add_option("--model", opts->model, "cv, ca, a shipped model (lstm-ngsim, nio-ngsim, intention-ngsim) or a model file")->required();
   sub->add_option("--split", opts->split, "Split to evaluate")->check(CLI::IsMember({"test", "all", "train", "validation"}))->capture_default_str();
   sub->add_option("--json", opts->json, "Write the metrics as JSON to this file");
+  sub->add_option("--shard", opts->shard,
+                  "Evaluate shard I of N (tracks with vehicle id mod N == I); --json gets its partial sums for 'safelane merge'");
   AddVerbosityFlags(sub, opts->quiet);
   sub->footer(HelpFooter(
       "  safelane evaluate --data ../shared/data/ngsim-us101-subset/tracks --model lstm-ngsim --json lstm.json\n"
       "  safelane evaluate --data trajectories-0750am-0805am.csv --model cv --split all\n"
-      "  safelane evaluate --data tracks/ --model my-lstm.json --json my.json"));
+      "  safelane evaluate --data tracks/ --model my-lstm.json --json my.json\n"
+      "  for i in 0 1 2; do safelane evaluate --data tracks/ --model lstm-ngsim --shard $i/3 --json e$i.json; done\n"
+      "  safelane merge e.json e0.json e1.json e2.json"));
   sub->callback([opts, &run] { run = [opts] { return RunEvaluate(*opts); }; });
 });
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/evaluation_shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/sim/sweep.hpp"
@@ -36,6 +37,14 @@ int RunMerge(const MergeOptions& o) {
     if (path == o.out) throw InvalidParameter("OUT", "the output file is also given as a shard: " + path);
     shards.emplace_back(path, ReadJsonFile(path));
   }
+  if (!shards.empty() && IsEvaluationShard(shards.front().second)) {
+    const nlohmann::json out = MergeEvaluationShards(shards);
+    WriteFileAtomically(o.out, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
+    if (!o.quiet)
+      std::printf("merged %zu evaluation shard(s) of %s on %s -> %s\n", shards.size(), out["model"].get<std::string>().c_str(),
+                  out["data"].get<std::string>().c_str(), o.out.c_str());
+    return kExitOk;
+  }
   const MergedShards m = MergeShards(shards);
   nlohmann::json out = AggregateSweep(m.identity, m.scenario_definition, m.records, o.out);
   double wall_s = 0.0;
@@ -58,13 +67,15 @@ int RunMerge(const MergeOptions& o) {
 
 static const SubcommandRegistrar kMerge("merge", [](CLI::App& app, Runner& run) {
   auto opts = std::make_shared<MergeOptions>();
-  CLI::App* sub = app.add_subcommand("merge", "Combine the shards of a Monte-Carlo sweep (benchmark closed-loop --shard) into one result");
+  CLI::App* sub = app.add_subcommand(
+      "merge", "Combine the shards of a Monte-Carlo sweep (benchmark closed-loop --shard) or of an evaluation (evaluate --shard) into one result");
   sub->add_option("OUT", opts->out, "Result file to write (the same JSON as an unsharded run)")->required();
   sub->add_option("SHARD", opts->shards, "The shard files, all N of them, any order")->required();
   sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
   sub->footer("Example:\n"
               "  for i in 0 1 2 3; do safelane benchmark closed-loop --episodes 400 --shard $i/4 --json mc-$i.json; done\n"
-              "  safelane merge mc.json mc-0.json mc-1.json mc-2.json mc-3.json");
+              "  safelane merge mc.json mc-0.json mc-1.json mc-2.json mc-3.json\n"
+              "  safelane merge eval.json eval-0.json eval-1.json   # shards of evaluate --shard I/2");
   sub->callback([opts, &run] { run = [opts] { return RunMerge(*opts); }; });
 });
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 
 namespace safelane {
 
@@ -48,22 +49,85 @@ Manoeuvre ArgMax(const LaneChangeIntention& i) {
 
 }  // namespace
 
+EvaluationSums& EvaluationSums::operator+=(const EvaluationSums& b) {
+  if (squared_error_m2.size() != b.squared_error_m2.size() || has_intention != b.has_intention ||
+      leads.size() != b.leads.size())
+    throw std::invalid_argument("evaluation sums of different horizons or intention lead times");
+  for (std::size_t i = 0; i < leads.size(); ++i)
+    if (leads[i].lead_time_s != b.leads[i].lead_time_s)
+      throw std::invalid_argument("evaluation sums of different intention lead times");
+  samples += b.samples;
+  for (std::size_t k = 0; k < squared_error_m2.size(); ++k) squared_error_m2[k] += b.squared_error_m2[k];
+  ade_sum_m += b.ade_sum_m;
+  fde_sum_m += b.fde_sum_m;
+  keep_samples += b.keep_samples;
+  keep_as_left += b.keep_as_left;
+  keep_as_right += b.keep_as_right;
+  for (std::size_t i = 0; i < leads.size(); ++i) {
+    Lead& a = leads[i];
+    const Lead& c = b.leads[i];
+    a.left_changes += c.left_changes;
+    a.right_changes += c.right_changes;
+    a.changes_as_left += c.changes_as_left;
+    a.changes_as_right += c.changes_as_right;
+    a.true_left += c.true_left;
+    a.true_right += c.true_right;
+  }
+  return *this;
+}
+
+EvaluationResult FinishEvaluation(const EvaluationSums& sums, const std::vector<double>& horizons_s, double period) {
+  EvaluationResult r;
+  r.sums = sums;
+  r.horizons_s = horizons_s;
+  r.samples = sums.samples;
+  const int N = static_cast<int>(sums.squared_error_m2.size());
+  const double n = std::max<double>(1, r.samples);
+  for (double h : horizons_s) {
+    const int k = std::clamp(static_cast<int>(std::lround(h / period)) - 1, 0, std::max(0, N - 1));
+    r.rmse_m.push_back(N > 0 ? std::sqrt(sums.squared_error_m2[k] / n) : 0.0);
+  }
+  r.ade_m = sums.ade_sum_m / n;
+  r.fde_m = sums.fde_sum_m / n;
+  r.has_intention = sums.has_intention;
+  auto ratio = [](long a, long b) { return b > 0 ? static_cast<double>(a) / b : 0.0; };
+  for (const EvaluationSums::Lead& l : sums.leads) {
+    IntentionMetrics m;
+    m.lead_time_s = l.lead_time_s;
+    m.left_changes = l.left_changes;
+    m.right_changes = l.right_changes;
+    m.keep_samples = sums.keep_samples;
+    m.samples = m.keep_samples + l.left_changes + l.right_changes;
+    const long correct = (sums.keep_samples - sums.keep_as_left - sums.keep_as_right) + l.true_left + l.true_right;
+    m.accuracy = ratio(correct, m.samples);
+    m.precision_left = ratio(l.true_left, sums.keep_as_left + l.changes_as_left);
+    m.recall_left = ratio(l.true_left, l.left_changes);
+    m.precision_right = ratio(l.true_right, sums.keep_as_right + l.changes_as_right);
+    m.recall_right = ratio(l.true_right, l.right_changes);
+    r.intention.push_back(m);
+  }
+  return r;
+}
+
 EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  EvaluationResult r;
-  r.model = predictor.name();
-  r.split = split < 0 ? "all" : ToString(static_cast<Split>(split));
-  r.horizons_s = o.horizons_s;
+  if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
+    throw std::invalid_argument("Evaluate: shard " + std::to_string(o.shard_index) + " of " + std::to_string(o.shard_count));
   const int H = d.options.history_steps, N = d.options.future_steps;
   const double period = d.options.sample_period_s();
   std::vector<double> times(N);
   for (int k = 0; k < N; ++k) times[k] = (k + 1) * period;
-  std::vector<int> horizon_step;
-  for (double h : o.horizons_s) horizon_step.push_back(std::clamp(static_cast<int>(std::lround(h / period)) - 1, 0, N - 1));
+  // A track is in this shard by its vehicle id (non-negative remainder).
+  auto in_shard = [&](int track) {
+    const int id = d.tracks[track].vehicle_id;
+    return ((id % o.shard_count) + o.shard_count) % o.shard_count == o.shard_index;
+  };
 
-  const std::vector<int> windows = d.Select(split, true, false);
-  std::vector<double> se(N, 0.0);
-  double ade = 0, fde = 0;
+  std::vector<int> windows;
+  for (int w : d.Select(split, true, false))
+    if (in_shard(d.windows[w].track)) windows.push_back(w);
+  EvaluationSums sums;
+  sums.squared_error_m2.assign(N, 0.0);
   const Highway highway(d.options.highway);
   for (std::size_t s = 0; s < windows.size(); s += o.batch_agents) {
     PredictionScene scene;
@@ -85,43 +149,40 @@ EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int spli
         const double ex = tr[k].x_m - (truth.x_m - p0.x_m + scene.agents[i - s].present().state.x_m);
         const double ey = tr[k].y_m - (truth.y_m - p0.y_m + scene.agents[i - s].present().state.y_m);
         const double e2 = ex * ex + ey * ey;
-        se[k] += e2;
+        sums.squared_error_m2[k] += e2;
         sum += std::sqrt(e2);
-        if (k == N - 1) fde += std::sqrt(e2);
+        if (k == N - 1) sums.fde_sum_m += std::sqrt(e2);
       }
-      ade += sum / N;
+      sums.ade_sum_m += sum / N;
     }
   }
-  r.samples = static_cast<long>(windows.size());
-  const double n = std::max<double>(1, r.samples);
-  for (int k : horizon_step) r.rmse_m.push_back(std::sqrt(se[k] / n));
-  r.ade_m = ade / n;
-  r.fde_m = fde / n;
+  sums.samples = static_cast<long>(windows.size());
 
-  r.has_intention = predictor.has_intention();
-  if (r.has_intention) {
+  sums.has_intention = predictor.has_intention();
+  if (sums.has_intention) {
     // Lane-keeping samples: label known, no crossing within the margin either side.
     std::vector<std::pair<int, int>> keep;
     for (const Window& w : d.windows) {
       if (split >= 0 && static_cast<int>(d.tracks[w.track].split) != split) continue;
+      if (!in_shard(w.track)) continue;
       if (!w.label_known || w.label != Manoeuvre::kKeep) continue;
       if (w.time_to_change_s >= 0 && w.time_to_change_s <= o.keep_margin_s) continue;
       if (w.time_since_change_s >= 0 && w.time_since_change_s <= o.keep_margin_s) continue;
       keep.emplace_back(w.track, w.present);
     }
-    const std::vector<LaneChangeIntention> keep_pred = Intentions(predictor, d, keep, o.batch_agents);
-    long keep_as_left = 0, keep_as_right = 0;
-    for (const auto& p : keep_pred) {
+    for (const auto& p : Intentions(predictor, d, keep, o.batch_agents)) {
       const Manoeuvre m = ArgMax(p);
-      keep_as_left += m == Manoeuvre::kLeft;
-      keep_as_right += m == Manoeuvre::kRight;
+      sums.keep_as_left += m == Manoeuvre::kLeft;
+      sums.keep_as_right += m == Manoeuvre::kRight;
     }
+    sums.keep_samples = static_cast<long>(keep.size());
     for (double lead : o.lead_times_s) {
       std::vector<std::pair<int, int>> at;
       std::vector<Manoeuvre> truth;
       for (std::size_t ti = 0; ti < d.tracks.size(); ++ti) {
         const ProcessedTrack& t = d.tracks[ti];
         if (split >= 0 && static_cast<int>(t.split) != split) continue;
+        if (!in_shard(static_cast<int>(ti))) continue;
         for (const LaneChange& c : t.changes) {
           const double when = c.time_s - lead;
           int idx = -1;
@@ -133,30 +194,21 @@ EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int spli
         }
       }
       const std::vector<LaneChangeIntention> pred = Intentions(predictor, d, at, o.batch_agents);
-      IntentionMetrics m;
-      m.lead_time_s = lead;
-      long tp_l = 0, tp_r = 0, pred_l = keep_as_left, pred_r = keep_as_right, correct = static_cast<long>(keep.size()) - keep_as_left - keep_as_right;
+      EvaluationSums::Lead l;
+      l.lead_time_s = lead;
       for (std::size_t i = 0; i < at.size(); ++i) {
         const Manoeuvre p = ArgMax(pred[i]);
-        (truth[i] == Manoeuvre::kLeft ? m.left_changes : m.right_changes)++;
-        pred_l += p == Manoeuvre::kLeft;
-        pred_r += p == Manoeuvre::kRight;
-        if (p == truth[i]) {
-          ++correct;
-          (p == Manoeuvre::kLeft ? tp_l : tp_r)++;
-        }
+        (truth[i] == Manoeuvre::kLeft ? l.left_changes : l.right_changes)++;
+        l.changes_as_left += p == Manoeuvre::kLeft;
+        l.changes_as_right += p == Manoeuvre::kRight;
+        if (p == truth[i]) (p == Manoeuvre::kLeft ? l.true_left : l.true_right)++;
       }
-      m.keep_samples = static_cast<long>(keep.size());
-      m.samples = m.keep_samples + static_cast<long>(at.size());
-      auto ratio = [](long a, long b) { return b > 0 ? static_cast<double>(a) / b : 0.0; };
-      m.accuracy = ratio(correct, m.samples);
-      m.precision_left = ratio(tp_l, pred_l);
-      m.recall_left = ratio(tp_l, m.left_changes);
-      m.precision_right = ratio(tp_r, pred_r);
-      m.recall_right = ratio(tp_r, m.right_changes);
-      r.intention.push_back(m);
+      sums.leads.push_back(l);
     }
   }
+  EvaluationResult r = FinishEvaluation(sums, o.horizons_s, period);
+  r.model = predictor.name();
+  r.split = split < 0 ? "all" : ToString(static_cast<Split>(split));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

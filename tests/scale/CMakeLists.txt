@@ -7,7 +7,7 @@ safelane_add_test(test_scale LABEL unit
 # interruption, shards + merge, MPI with 2 ranks (when built with SAFELANE_WITH_MPI); and
 # training resumed from a checkpoint (needs $SAFELANE_SHARED_DATA).
 safelane_add_test(test_scale_cli LABEL integration
-  SOURCES test_scale_cli.cpp test_train_resume.cpp
+  SOURCES test_scale_cli.cpp test_train_resume.cpp test_evaluate_shards.cpp
   DEPS safelane::sim safelane::prediction nlohmann_json::nlohmann_json)
 add_dependencies(test_scale_cli safelane_cli)
 target_compile_definitions(test_scale_cli PRIVATE SAFELANE_CLI="$<TARGET_FILE:safelane_cli>")

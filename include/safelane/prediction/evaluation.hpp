@@ -21,6 +21,30 @@ struct EvaluationOptions {
   std::vector<double> lead_times_s = {1, 2, 3};
   double keep_margin_s = 4.0;  ///< lane-keeping samples: no crossing within this time (the issue's 4 s)
   int batch_agents = 512;      ///< agents per PredictionScene (one batched network pass)
+  /// Shard `shard_index` of `shard_count`: only the tracks with vehicle_id mod count == index
+  /// (every window and lane change of a track stays in one shard). 0 of 1 = everything.
+  int shard_index = 0;
+  int shard_count = 1;
+};
+
+/// What an evaluation adds up: sums over samples, which add exactly over disjoint sets of
+/// tracks, so shards of one evaluation merge into the unsharded result (up to the order of the
+/// floating-point additions). Metrics are computed from them by FinishEvaluation.
+struct EvaluationSums {
+  long samples = 0;
+  std::vector<double> squared_error_m2;  ///< per future step: sum over samples of dx^2 + dy^2
+  double ade_sum_m = 0, fde_sum_m = 0;
+  bool has_intention = false;
+  long keep_samples = 0, keep_as_left = 0, keep_as_right = 0;  ///< lane-keeping samples and how they were classified
+  struct Lead {
+    double lead_time_s = 0;
+    long left_changes = 0, right_changes = 0;
+    long changes_as_left = 0, changes_as_right = 0;  ///< lane changes predicted left / right
+    long true_left = 0, true_right = 0;              ///< lane changes predicted correctly
+  };
+  std::vector<Lead> leads;
+  /// Adds another shard's sums (same options and data); throws std::invalid_argument on a mismatch.
+  EvaluationSums& operator+=(const EvaluationSums& other);
 };
 
 struct IntentionMetrics {
@@ -37,10 +61,13 @@ struct EvaluationResult {
   bool has_intention = false;
   std::vector<IntentionMetrics> intention;
   double seconds = 0;  ///< wall time of the evaluation
+  EvaluationSums sums; ///< what the metrics were computed from (for merging shards)
 };
 
 /// split: 0 train, 1 validation, 2 test, -1 all.
 EvaluationResult Evaluate(const Predictor& predictor, const Dataset& data, int split, const EvaluationOptions& options = {});
+/// The metrics of `sums` (RMSE at `horizons_s` on the data's 5 Hz grid of `sample_period_s`).
+EvaluationResult FinishEvaluation(const EvaluationSums& sums, const std::vector<double>& horizons_s, double sample_period_s);
 
 /// The result as JSON text: model, split, samples, horizons_s, rmse_m, ade_m, fde_m and, with
 /// intention, intention.{lead_times_s, accuracy, precision_left, recall_left, precision_right,

@@ -1,0 +1,128 @@
+#pragma once
+// Shards of `safelane evaluate` (docs/scaling.md): `evaluate --shard I/N --json F` writes the
+// additive sums of its tracks (vehicle_id mod N == I) with the evaluation's identity;
+// `safelane merge OUT F...` checks that the shards are one evaluation, each present once, adds
+// their sums and writes the file an unsharded `evaluate --json` writes.
+#include <algorithm>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli/common_options.hpp"
+#include "safelane/core/error.hpp"
+#include "safelane/prediction/evaluation.hpp"
+#include "safelane/sim/sweep.hpp"
+
+namespace safelane::cli {
+
+inline constexpr const char* kEvaluationShardFormat = "safelane-evaluation-shard";
+
+inline nlohmann::json EvaluationSumsToJson(const EvaluationSums& s) {
+  nlohmann::json leads = nlohmann::json::array();
+  for (const EvaluationSums::Lead& l : s.leads)
+    leads.push_back({{"lead_time_s", l.lead_time_s}, {"left_changes", l.left_changes},
+                     {"right_changes", l.right_changes}, {"changes_as_left", l.changes_as_left},
+                     {"changes_as_right", l.changes_as_right}, {"true_left", l.true_left}, {"true_right", l.true_right}});
+  return {{"samples", s.samples},           {"squared_error_m2", s.squared_error_m2},
+          {"ade_sum_m", s.ade_sum_m},       {"fde_sum_m", s.fde_sum_m},
+          {"has_intention", s.has_intention}, {"keep_samples", s.keep_samples},
+          {"keep_as_left", s.keep_as_left}, {"keep_as_right", s.keep_as_right},
+          {"leads", leads}};
+}
+
+inline EvaluationSums EvaluationSumsFromJson(const nlohmann::json& j, const std::string& source) {
+  try {
+    EvaluationSums s;
+    s.samples = j.at("samples").get<long>();
+    s.squared_error_m2 = j.at("squared_error_m2").get<std::vector<double>>();
+    s.ade_sum_m = j.at("ade_sum_m").get<double>();
+    s.fde_sum_m = j.at("fde_sum_m").get<double>();
+    s.has_intention = j.at("has_intention").get<bool>();
+    s.keep_samples = j.at("keep_samples").get<long>();
+    s.keep_as_left = j.at("keep_as_left").get<long>();
+    s.keep_as_right = j.at("keep_as_right").get<long>();
+    for (const nlohmann::json& l : j.at("leads")) {
+      EvaluationSums::Lead x;
+      x.lead_time_s = l.at("lead_time_s").get<double>();
+      x.left_changes = l.at("left_changes").get<long>();
+      x.right_changes = l.at("right_changes").get<long>();
+      x.changes_as_left = l.at("changes_as_left").get<long>();
+      x.changes_as_right = l.at("changes_as_right").get<long>();
+      x.true_left = l.at("true_left").get<long>();
+      x.true_right = l.at("true_right").get<long>();
+      s.leads.push_back(x);
+    }
+    if (s.samples < 0) throw InputError(source, 0, "sums.samples: must be >= 0");
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(source, 0, std::string("sums: ") + e.what());
+  }
+}
+
+/// The result file of an (unsharded or merged) evaluation: the metrics of `r` and what
+/// identifies the evaluation (model, data, split, configuration, ...).
+inline nlohmann::json EvaluationResultJson(const EvaluationResult& r, const nlohmann::json& identity) {
+  nlohmann::json j = nlohmann::json::parse(EvaluationToJsonText(r));
+  for (const char* key : {"data", "model_source", "settings", "config"}) j[key] = identity.at(key);
+  j["provenance"] = ProvenanceJson();
+  return j;
+}
+
+inline bool IsEvaluationShard(const nlohmann::json& j) {
+  return j.is_object() && j.contains("format") && j["format"] == kEvaluationShardFormat;
+}
+
+/// Checks that `shards` (path, content) are the N shards of one evaluation and returns the
+/// merged result file; every problem is an InputError naming the file.
+inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::string, nlohmann::json>>& shards) {
+  if (shards.empty()) throw InvalidParameter("SHARD", "no shard files given");
+  const nlohmann::json& identity = shards.front().second.at("identity");
+  std::map<int, std::string> seen;
+  int count = 0;
+  EvaluationSums total;
+  for (std::size_t i = 0; i < shards.size(); ++i) {
+    const auto& [path, j] = shards[i];
+    if (!IsEvaluationShard(j)) throw InputError(path, 0, "not an evaluation shard (evaluate --shard I/N --json FILE)");
+    if (j.at("identity") != identity) {
+      std::string field = "identity";
+      for (auto it = identity.begin(); it != identity.end(); ++it)
+        if (!j["identity"].contains(it.key()) || j["identity"][it.key()] != it.value()) field = "identity." + it.key();
+      throw InputError(path, 0, "belongs to another evaluation than " + shards.front().first + " (" + field + " differs)");
+    }
+    const ShardSpec spec = ShardSpec::Parse(j.at("shard").get<std::string>(), path + ": shard");
+    if (i == 0) count = spec.count;
+    if (spec.count != count)
+      throw InputError(path, 0, "shard " + spec.ToString() + " of another split than " + shards.front().first);
+    if (seen.count(spec.index)) throw InputError(path, 0, "shard " + spec.ToString() + " is also " + seen[spec.index]);
+    seen[spec.index] = path;
+    const EvaluationSums s = EvaluationSumsFromJson(j.at("sums"), path);
+    if (i == 0)
+      total = s;
+    else
+      try {
+        total += s;
+      } catch (const std::invalid_argument& e) {
+        throw InputError(path, 0, e.what());
+      }
+  }
+  if (static_cast<int>(seen.size()) != count) {
+    std::string missing;
+    for (int k = 0; k < count; ++k)
+      if (!seen.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k) + "/" + std::to_string(count);
+    throw InvalidParameter("SHARD", "missing shard(s) " + missing);
+  }
+  EvaluationResult r = FinishEvaluation(total, identity.at("horizons_s").get<std::vector<double>>(),
+                                        identity.at("sample_period_s").get<double>());
+  r.model = identity.at("model").get<std::string>();
+  r.split = identity.at("settings").at("split").get<std::string>();
+  nlohmann::json out = EvaluationResultJson(r, identity);
+  out.erase("wall_time_s");  // not meaningful for a merge; the shards' own are in execution
+  nlohmann::json walls = nlohmann::json::array();
+  for (const auto& [path, j] : shards) walls.push_back(j.value("wall_time_s", 0.0));
+  out["execution"] = {{"merged_shards", count}, {"shard_wall_time_s", walls}};
+  return out;
+}
+
+}  // namespace safelane::cli

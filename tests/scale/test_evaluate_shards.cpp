@@ -1,0 +1,102 @@
+// `evaluate --shard I/N` + `safelane merge`: an evaluation split by track over shards merges
+// into the unsharded result (trajectory metrics and, for the intention model, the intention
+// counts), and merge refuses a missing, a doubled and a foreign shard. Data: a small simulated
+// data set written by `generate-dataset` (so the test does not need the NGSIM subset).
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Shards add their sums in another order than the unsharded run: equal up to rounding.
+constexpr double kSumOrderRelTol = 1e-12;
+
+int Run(const std::string& cmd) {
+  const int status = std::system((cmd + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  REQUIRE(in);
+  return json::parse(in);
+}
+
+void CheckClose(const json& a, const json& b, const std::string& what) {
+  INFO(what << ": " << a.dump() << " vs " << b.dump());
+  if (a.is_array()) {
+    REQUIRE(b.is_array());
+    REQUIRE(a.size() == b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) CheckClose(a[i], b[i], what + "[" + std::to_string(i) + "]");
+  } else if (a.is_number_float() || b.is_number_float()) {
+    CHECK(b.get<double>() == Approx(a.get<double>()).epsilon(kSumOrderRelTol).margin(1e-300));
+  } else {
+    CHECK(a == b);
+  }
+}
+
+struct Fixture {
+  fs::path dir = fs::temp_directory_path() / "safelane-evaluate-shards";
+  std::string cli = SAFELANE_CLI;
+  Fixture() {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    REQUIRE(Run(cli + " generate-dataset --out " + (dir / "data").string() + " --episodes 2 --duration 40 --seed 3 --quiet") == 0);
+  }
+  ~Fixture() { fs::remove_all(dir); }
+  std::string Evaluate(const std::string& model, const std::string& out, const std::string& extra = "") const {
+    return cli + " evaluate --data " + (dir / "data" / "tracks").string() + " --model " + model + " --split all --quiet --json " +
+           (dir / out).string() + " " + extra;
+  }
+  std::string P(const std::string& f) const { return (dir / f).string(); }
+};
+
+}  // namespace
+
+TEST_CASE("evaluation shards merge into the unsharded evaluation", "[integration][scale]") {
+  Fixture f;
+  for (const std::string model : {"cv", "intention-sim"}) {
+    INFO("model " << model);
+    REQUIRE(Run(f.Evaluate(model, "full.json")) == 0);
+    for (int i = 0; i < 3; ++i) REQUIRE(Run(f.Evaluate(model, "s" + std::to_string(i) + ".json", "--shard " + std::to_string(i) + "/3")) == 0);
+    // any order
+    REQUIRE(Run(f.cli + " merge " + f.P("merged.json") + " " + f.P("s2.json") + " " + f.P("s0.json") + " " + f.P("s1.json")) == 0);
+    const json full = ReadJson(f.P("full.json")), merged = ReadJson(f.P("merged.json"));
+    const json shard0 = ReadJson(f.P("s0.json"));
+    CHECK(shard0["format"] == "safelane-evaluation-shard");
+    CHECK(shard0["sums"]["samples"].get<long>() < full["samples"].get<long>());  // a shard is a part
+    CHECK(merged["samples"] == full["samples"]);
+    for (const char* key : {"model", "split", "horizons_s", "data", "model_source", "settings", "config"}) CHECK(merged[key] == full[key]);
+    CheckClose(full["rmse_m"], merged["rmse_m"], "rmse_m");
+    CheckClose(full["ade_m"], merged["ade_m"], "ade_m");
+    CheckClose(full["fde_m"], merged["fde_m"], "fde_m");
+    CHECK(full.contains("intention") == merged.contains("intention"));
+    if (full.contains("intention")) {
+      CHECK(model == "intention-sim");
+      for (auto it = full["intention"].begin(); it != full["intention"].end(); ++it) CheckClose(it.value(), merged["intention"][it.key()], it.key());
+    }
+  }
+}
+
+TEST_CASE("merge refuses missing, doubled and foreign evaluation shards", "[integration][scale]") {
+  Fixture f;
+  for (int i = 0; i < 2; ++i) REQUIRE(Run(f.Evaluate("cv", "s" + std::to_string(i) + ".json", "--shard " + std::to_string(i) + "/2")) == 0);
+  REQUIRE(Run(f.Evaluate("ca", "ca1.json", "--shard 1/2")) == 0);
+  const std::string out = f.P("m.json");
+  CHECK(Run(f.cli + " merge " + out + " " + f.P("s0.json")) == 3);                              // 1/2 missing
+  CHECK(Run(f.cli + " merge " + out + " " + f.P("s0.json") + " " + f.P("s0.json")) == 3);       // doubled
+  CHECK(Run(f.cli + " merge " + out + " " + f.P("s0.json") + " " + f.P("ca1.json")) == 3);      // another model
+  CHECK_FALSE(fs::exists(out));
+  CHECK(Run(f.Evaluate("cv", "x.json", "--shard 2/2")) == 3);                                   // index out of range
+  CHECK(Run(f.cli + " merge " + out + " " + f.P("s0.json") + " " + f.P("s1.json")) == 0);
+  CHECK(fs::exists(out));
+}
