@@ -92,12 +92,12 @@ MpcSettings MpcSettings::ReferenceProblem() {
 
 MpcSettings MpcSettings::ReferenceClosedLoop() {
   MpcSettings s = ReferenceProblem();
-  // Measured on the reference closed loop (docs/mpc.md): with the shifted primal-dual warm start
-  // and adaptive mu the warm solves take 6 iterations (median) instead of 10 (primal warm start,
-  // monotone mu); the t0 solve is then 6 iterations instead of Ipopt's 8, so the cold reference
-  // check keeps ReferenceProblem().
-  s.ipopt.mu_strategy = "adaptive";
+  // Measured on the reference closed loop, idle machine (docs/mpc.md): the shifted primal-dual
+  // warm start with mu_init 1e-3 takes 8.5 iterations (median) and 9.7-9.9 ms; the primal warm
+  // start 10 iterations; adaptive mu needs fewer iterations (6) but more back-solves per
+  // iteration (12.2 ms). Monotone mu keeps the t0 solve at Ipopt's 8 iterations.
   s.ipopt.warm_start_multipliers = true;
+  s.ipopt.warm_start_mu_init = 1e-3;
   return s;
 }
 MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m) {

@@ -133,8 +133,8 @@ struct MpcSettings {
 
   /// The NMPC reference problem of NMPC-BENCHMARK.md (kinematic model, ellipses, hard).
   static MpcSettings ReferenceProblem();
-  /// The reference problem as a receding-horizon controller: primal-dual warm starts and
-  /// adaptive mu (the NLP is the same; the iterates on the way differ).
+  /// The reference problem as a receding-horizon controller: shifted primal-dual warm starts
+  /// (the NLP is the same; the iterates on the way differ).
   static MpcSettings ReferenceClosedLoop();
   /// The toolkit's default: dynamic bicycle limits of the BMW 320i, Gipps soft constraints,
   /// steering-rate and lateral-acceleration limits, road edges of `road_min_y_m`..`road_max_y_m`.
