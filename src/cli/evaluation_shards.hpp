@@ -78,7 +78,13 @@ inline bool IsEvaluationShard(const nlohmann::json& j) {
 /// merged result file; every problem is an InputError naming the file.
 inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::string, nlohmann::json>>& shards) {
   if (shards.empty()) throw InvalidParameter("SHARD", "no shard files given");
+  for (const auto& [path, j] : shards)
+    if (!IsEvaluationShard(j) || !j.contains("identity") || !j["identity"].is_object() || !j.contains("shard") ||
+        !j["shard"].is_string() || !j.contains("sums"))
+      throw InputError(path, 0, "not an evaluation shard (evaluate --shard I/N --json FILE): needs format, shard, identity, sums");
   const nlohmann::json& identity = shards.front().second.at("identity");
+  for (const char* key : {"horizons_s", "sample_period_s", "model", "settings", "data", "model_source", "config"})
+    if (!identity.contains(key)) throw InputError(shards.front().first, 0, std::string("identity.") + key + ": missing");
   std::map<int, std::string> seen;
   int count = 0;
   EvaluationSums total;
@@ -113,10 +119,15 @@ inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::str
       if (!seen.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k) + "/" + std::to_string(count);
     throw InvalidParameter("SHARD", "missing shard(s) " + missing);
   }
-  EvaluationResult r = FinishEvaluation(total, identity.at("horizons_s").get<std::vector<double>>(),
-                                        identity.at("sample_period_s").get<double>());
-  r.model = identity.at("model").get<std::string>();
-  r.split = identity.at("settings").at("split").get<std::string>();
+  EvaluationResult r;
+  try {
+    r = FinishEvaluation(total, identity.at("horizons_s").get<std::vector<double>>(),
+                         identity.at("sample_period_s").get<double>());
+    r.model = identity.at("model").get<std::string>();
+    r.split = identity.at("settings").at("split").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(shards.front().first, 0, std::string("identity: ") + e.what());
+  }
   nlohmann::json out = EvaluationResultJson(r, identity);
   out.erase("wall_time_s");  // not meaningful for a merge; the shards' own are in execution
   nlohmann::json walls = nlohmann::json::array();

@@ -26,7 +26,7 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (!in) throw InputError(path, 0, "cannot open the shard file");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // syntax, or a number beyond double (1e999)
     throw InputError(path, 0, std::string("not valid JSON (a truncated or unfinished file?): ") + e.what());
   }
 }

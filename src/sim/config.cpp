@@ -493,6 +493,8 @@ bool LoadConfigSection(const ConfigFile& file, const std::string& section, T& ou
     out = value;
   } catch (const InvalidParameter& e) {
     throw InputError(file.path, 0, e.what());
+  } catch (const json::exception& e) {  // a value JSON cannot convert to the field's type
+    throw InputError(file.path, 0, section + ": " + e.what());
   }
   return true;
 }
@@ -561,6 +563,8 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     for (std::size_t i = 0; i < text.size() && i < e.byte; ++i)
       if (text[i] == '\n') ++line;
     throw InputError(source, line, std::string("invalid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large for a double (1e999)
+    throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
   }
   // A result file: its recorded configuration.
   if (f.root.is_object() && f.root.contains("config") && f.root.contains("provenance")) {
@@ -575,7 +579,11 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
       throw InputError(source, 0, "content.training.config: this model file records no configuration (trained before it was recorded)");
     f.root = json(training["config"]);
   }
-  CheckAllSections(f);
+  try {
+    CheckAllSections(f);
+  } catch (const json::exception& e) {
+    throw InputError(source, 0, e.what());
+  }
   return f;
 }
 

@@ -9,7 +9,7 @@ seconds="${FUZZ_SECONDS:-60}"
 jobs="${FUZZ_JOBS:-2}"
 build="${FUZZ_BUILD_DIR:-build-fuzz}"
 cxx="${FUZZ_CXX:-clang++-14}"   # Debian 12's clang-14 (scripts/install-deps.sh)
-targets=(ngsim_official ngsim_subset scenario model)
+targets=(ngsim_official ngsim_subset scenario model config)
 
 cmake -S . -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DSAFELANE_FUZZ=ON -DSAFELANE_SANITIZE=ON -DSAFELANE_BUILD_EXAMPLES=OFF -DSAFELANE_BUILD_BENCHMARKS=OFF >/dev/null

@@ -163,6 +163,25 @@ std::vector<Case> Cases() {
   c.push_back({"plant: a hundred million steps", {}, {"plant", "--duration", "1e6", "--dt", "0.01", "--out", "p"}, 3,
                {"--duration", "steps"}});
   c.push_back({"plant: unknown tyre", {}, {"plant", "--tyre", "slick", "--out", "p"}, 2, {"--tyre", "slick"}});
+  // --- configuration files (--config) and merge's shard files ---
+  c.push_back({"config: a number beyond double", {{"c.json", R"({"closed_loop": {"controller": {"mpc": {"step_s": 1e999}}}})"}},
+               {"simulate", "--variant", "cv", "--config", "c.json", "--out", "out"}, 3, {"c.json", "invalid JSON"}});
+  c.push_back({"config: truncated", {{"c.json", R"({"closed_loop": {"seed": )"}},
+               {"plant", "--config", "c.json", "--out", "p"}, 3, {"c.json:1", "invalid JSON"}});
+  c.push_back({"config: unknown key", {{"c.json", R"({"vehicle": {"masss_kg": 1200}})"}},
+               {"plant", "--config", "c.json", "--out", "p"}, 3, {"c.json", "vehicle.masss_kg"}});
+  c.push_back({"config: wrong type", {{"c.json", R"({"vehicle": {"mass_kg": "heavy"}})"}},
+               {"plant", "--config", "c.json", "--out", "p"}, 3, {"c.json", "vehicle.mass_kg"}});
+  c.push_back({"config: missing file", {}, {"plant", "--config", "none.json", "--out", "p"}, 3, {"none.json", "cannot open"}});
+  c.push_back({"config: check a file with an absurd horizon",
+               {{"c.json", R"({"closed_loop": {"controller": {"mpc": {"horizon_steps": 1000000}}}})"}},
+               {"config", "--check", "c.json"}, 3, {"c.json", "horizon_steps"}});
+  c.push_back({"merge: a number beyond double in a shard", {{"s.json", R"({"format": "x", "n": 1e999})"}},
+               {"merge", "m.json", "s.json"}, 3, {"s.json", "not valid JSON"}});
+  c.push_back({"merge: a truncated evaluation shard",
+               {{"s.json", R"({"format": "safelane-evaluation-shard", "shard": "0/1"})"}},
+               {"merge", "m.json", "s.json"}, 3, {"s.json", "not an evaluation shard"}});
+  c.push_back({"merge: an empty file", {{"s.json", ""}}, {"merge", "m.json", "s.json"}, 3, {"s.json"}});
   // --- generate-dataset ---
   auto gen = [](std::vector<std::string> extra) {
     std::vector<std::string> a = {"generate-dataset", "--out", "data", "--quiet"};
@@ -284,3 +303,5 @@ TEST_CASE("bad input: plant", "[integration][reliability]") { RunCases("plant: "
 TEST_CASE("bad input: generate-dataset", "[integration][reliability]") { RunCases("generate-dataset: "); }
 TEST_CASE("bad input: train (NGSIM data, settings, checkpoints)", "[integration][reliability]") { RunCases("train: "); }
 TEST_CASE("bad input: evaluate (model files, data)", "[integration][reliability]") { RunCases("evaluate: "); }
+TEST_CASE("bad input: configuration files", "[integration][reliability]") { RunCases("config: "); }
+TEST_CASE("bad input: merge (shard files)", "[integration][reliability]") { RunCases("merge: "); }

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -17,8 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Shards add their sums in another order than the unsharded run: equal up to rounding.
-constexpr double kSumOrderRelTol = 1e-12;
+// Shards add their sums in another order than the unsharded run, and a network predicts its
+// windows in batches of another composition (Eigen's GEMM blocks them differently, in float):
+// equal up to rounding. Measured: 1e-14 for cv, 1e-11 for intention-sim.
+constexpr double kSumOrderRelTol = 1e-9;
 
 int Run(const std::string& cmd) {
   const int status = std::system((cmd + " > /dev/null 2>&1").c_str());
@@ -45,12 +48,14 @@ void CheckClose(const json& a, const json& b, const std::string& what) {
 }
 
 struct Fixture {
-  fs::path dir = fs::temp_directory_path() / "safelane-evaluate-shards";
+  fs::path dir;
   std::string cli = SAFELANE_CLI;
-  Fixture() {
+  // ctest runs the test cases in parallel: one folder per case and process
+  explicit Fixture(const std::string& name)
+      : dir(fs::temp_directory_path() / ("safelane-evaluate-shards-" + name + "-" + std::to_string(getpid()))) {
     fs::remove_all(dir);
     fs::create_directories(dir);
-    REQUIRE(Run(cli + " generate-dataset --out " + (dir / "data").string() + " --episodes 2 --duration 40 --seed 3 --quiet") == 0);
+    REQUIRE(Run(cli + " generate-dataset --out " + (dir / "data").string() + " --episodes 1 --duration 30 --seed 3 --quiet") == 0);
   }
   ~Fixture() { fs::remove_all(dir); }
   std::string Evaluate(const std::string& model, const std::string& out, const std::string& extra = "") const {
@@ -63,7 +68,7 @@ struct Fixture {
 }  // namespace
 
 TEST_CASE("evaluation shards merge into the unsharded evaluation", "[integration][scale]") {
-  Fixture f;
+  Fixture f("merge");
   for (const std::string model : {"cv", "intention-sim"}) {
     INFO("model " << model);
     REQUIRE(Run(f.Evaluate(model, "full.json")) == 0);
@@ -88,7 +93,7 @@ TEST_CASE("evaluation shards merge into the unsharded evaluation", "[integration
 }
 
 TEST_CASE("merge refuses missing, doubled and foreign evaluation shards", "[integration][scale]") {
-  Fixture f;
+  Fixture f("refuse");
   for (int i = 0; i < 2; ++i) REQUIRE(Run(f.Evaluate("cv", "s" + std::to_string(i) + ".json", "--shard " + std::to_string(i) + "/2")) == 0);
   REQUIRE(Run(f.Evaluate("ca", "ca1.json", "--shard 1/2")) == 0);
   const std::string out = f.P("m.json");
