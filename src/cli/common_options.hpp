@@ -5,14 +5,17 @@
 // and the provenance block every result file carries.
 #include <unistd.h>
 
+#include <algorithm>
 #include <exception>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "safelane/core/error.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/sim/config.hpp"
 
@@ -36,12 +39,35 @@ struct ConfigState {
 inline std::shared_ptr<ConfigState> AddConfigOption(CLI::App* sub, std::function<void(const ConfigFile&)> apply,
                                                     const std::string& sections) {
   auto state = std::make_shared<ConfigState>();
+  // The sections this command reads: the names before any ':' in `sections` ("train, protocol").
+  std::vector<std::string> reads;
+  {
+    const std::string names = sections.substr(0, sections.find(':'));
+    std::size_t b = 0;
+    while (b < names.size()) {
+      const std::size_t e = std::min(names.find(',', b), names.size());
+      std::string n = names.substr(b, e - b);
+      n.erase(0, n.find_first_not_of(' '));
+      n.erase(n.find_last_not_of(' ') + 1);
+      if (!n.empty()) reads.push_back(n);
+      b = e + 1;
+    }
+  }
   sub->add_option_function<std::string>(
       "--config",
-      [state, apply](const std::string& path) {
+      [state, apply, reads, sections](const std::string& path) {
         state->path = path;
         try {
-          apply(LoadConfigFile(path));
+          const ConfigFile f = LoadConfigFile(path);
+          // A plain configuration file may hold only sections this command reads: a section it
+          // would ignore (e.g. "rai" for simulate) would look applied and silently not be.
+          // A result or model file records more than one command reads: taken as it is.
+          if (!f.recorded)
+            for (auto it = f.root.begin(); it != f.root.end(); ++it)
+              if (std::find(reads.begin(), reads.end(), it.key()) == reads.end())
+                throw InputError(path, 0, "section \"" + it.key() + "\" is not read by this command (it reads " +
+                                              sections.substr(0, sections.find(':')) + ")");
+          apply(f);
         } catch (...) {
           state->error = std::current_exception();
         }

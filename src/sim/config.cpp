@@ -571,6 +571,7 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     const json cfg = f.root["config"];
     if (!cfg.is_object()) throw InputError(source, 0, "config: the recorded configuration must be an object");
     f.root = cfg;
+    f.recorded = true;
   } else if (f.root.is_object() && f.root.contains("content") && f.root["content"].is_object() &&
              f.root["content"].contains("training") && f.root["content"]["training"].is_object()) {
     // A model file (prediction/model.hpp): the training record's configuration.
@@ -578,6 +579,7 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     if (!training.contains("config") || !training["config"].is_object())
       throw InputError(source, 0, "content.training.config: this model file records no configuration (trained before it was recorded)");
     f.root = json(training["config"]);
+    f.recorded = true;
   }
   try {
     CheckAllSections(f);

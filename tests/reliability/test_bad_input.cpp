@@ -172,6 +172,8 @@ std::vector<Case> Cases() {
                {"plant", "--config", "c.json", "--out", "p"}, 3, {"c.json", "vehicle.masss_kg"}});
   c.push_back({"config: wrong type", {{"c.json", R"({"vehicle": {"mass_kg": "heavy"}})"}},
                {"plant", "--config", "c.json", "--out", "p"}, 3, {"c.json", "vehicle.mass_kg"}});
+  c.push_back({"config: a section the command does not read", {{"c.json", R"({"rai": {"field_amplitude": 2.0}})"}},
+               {"simulate", "--variant", "cv", "--config", "c.json", "--out", "out"}, 3, {"c.json", "\"rai\" is not read", "closed_loop"}});
   c.push_back({"config: missing file", {}, {"plant", "--config", "none.json", "--out", "p"}, 3, {"none.json", "cannot open"}});
   c.push_back({"config: check a file with an absurd horizon",
                {{"c.json", R"({"closed_loop": {"controller": {"mpc": {"horizon_steps": 1000000}}}})"}},

@@ -85,6 +85,7 @@ nlohmann::json DefaultConfig(const std::string& section);
 struct ConfigFile {
   std::string path;     ///< for error messages
   nlohmann::json root;  ///< the sections
+  bool recorded = false; ///< the configuration recorded in a result or model file (not a plain configuration file)
   bool Has(const std::string& section) const { return root.contains(section); }
 };
 
