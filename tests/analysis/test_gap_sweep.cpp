@@ -58,7 +58,8 @@ TEST_CASE("a larger gap is never rejected where a smaller one was accepted, all 
 TEST_CASE("without a start delay acceptance is monotone in the gap for every relative speed", "[unit][analysis]") {
   GapSweepOptions o = SmallSweep();
   o.planner.max_start_delay_s = 0.0;
-  for (const auto& [key, row] : ByRow(RunGapSweep(o))) {
+  const auto sweep = RunGapSweep(o);  // ByRow points into it: it must outlive the loop
+  for (const auto& [key, row] : ByRow(sweep)) {
     bool seen_accept = false;
     for (const GapSweepCell* c : row) {
       INFO(key.first << " dv " << key.second << " gap " << c->gap_m);

@@ -154,7 +154,10 @@ class NanReference final : public MpcReference {
 
 TEST_CASE("faults: a non-finite cost makes Ipopt fail, the MPC falls back with a finite input", "[integration][reliability]") {
   const VehicleParameters v = VehicleParameters::Bmw320i();
-  const MpcSettings s = MpcSettings::DynamicDefault(-5.625, 5.625);
+  MpcSettings s = MpcSettings::DynamicDefault(-5.625, 5.625);
+  // The fault under test, not the machine's speed: without the 80 ms limit (under the
+  // sanitizers, on a loaded machine, the good solve below can run out of it).
+  s.ipopt.max_wall_time_s = 1e6;
   NonlinearMpc mpc(DynamicBicycle(v), s);
   VehicleState x0;
   x0.vx_mps = 25.0;
