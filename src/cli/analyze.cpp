@@ -27,6 +27,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/worker_processes.hpp"
 #include "safelane/analysis/comparison.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"
@@ -147,75 +148,21 @@ std::map<std::size_t, nlohmann::json> RunWorkers(const std::vector<NgsimTrack>& 
                                                  const LaneChangeDetectorOptions& det, const LaneChangeComparisonOptions& cmp,
                                                  bool progress) {
   const auto start = std::chrono::steady_clock::now();
-  std::vector<int> fds;
-  std::vector<pid_t> pids;
-  std::fflush(nullptr);
   const std::size_t n = tracks.size();
-  for (int w = 0; w < jobs; ++w) {
-    int p[2];
-    if (pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-    if (pid == 0) {
-      close(p[0]);
-      for (std::size_t i = static_cast<std::size_t>(w); i < n; i += static_cast<std::size_t>(jobs)) {
-        const std::string line = AnalyseTrack(i, tracks[i], det, cmp).dump() + "\n";
-        for (std::size_t off = 0; off < line.size();) {
-          const ssize_t k = write(p[1], line.data() + off, line.size() - off);
-          if (k <= 0) _exit(3);
-          off += static_cast<std::size_t>(k);
-        }
-      }
-      close(p[1]);
-      _exit(0);
-    }
-    close(p[1]);
-    fds.push_back(p[0]);
-    pids.push_back(pid);
-  }
+  std::vector<int> todo(n);
+  for (std::size_t i = 0; i < n; ++i) todo[i] = static_cast<int>(i);
   std::map<std::size_t, nlohmann::json> done;
-  std::vector<std::string> partial(fds.size());
-  std::vector<bool> open(fds.size(), true);
-  for (int alive = static_cast<int>(fds.size()); alive > 0;) {
-    std::vector<pollfd> pfd;
-    std::vector<std::size_t> which;
-    for (std::size_t i = 0; i < fds.size(); ++i)
-      if (open[i]) {
-        pfd.push_back({fds[i], POLLIN, 0});
-        which.push_back(i);
-      }
-    if (poll(pfd.data(), pfd.size(), -1) < 0 && errno != EINTR) throw std::runtime_error("poll failed");
-    for (std::size_t k = 0; k < pfd.size(); ++k) {
-      if (!(pfd[k].revents & (POLLIN | POLLHUP))) continue;
-      char buf[65536];
-      const ssize_t r = read(pfd[k].fd, buf, sizeof buf);
-      const std::size_t i = which[k];
-      if (r <= 0) {
-        open[i] = false;
-        close(fds[i]);
-        --alive;
-        continue;
-      }
-      partial[i].append(buf, static_cast<std::size_t>(r));
-      for (std::size_t nl; (nl = partial[i].find('\n')) != std::string::npos;) {
-        nlohmann::json j = nlohmann::json::parse(partial[i].substr(0, nl));
-        partial[i].erase(0, nl + 1);
+  RunInWorkers(
+      todo, jobs, [&](int i) { return AnalyseTrack(static_cast<std::size_t>(i), tracks[static_cast<std::size_t>(i)], det, cmp).dump() + "\n"; },
+      [&](nlohmann::json j) {
         const std::size_t idx = j["track"].get<std::size_t>();
         done[idx] = std::move(j);
         if (progress) {
           const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           std::fprintf(stderr, "\r%zu/%zu tracks, %.0f s elapsed   ", done.size(), n, el);
         }
-      }
-    }
-  }
+      });
   if (progress) std::fprintf(stderr, "\n");
-  for (pid_t pid : pids) {
-    int status = 0;
-    waitpid(pid, &status, 0);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-      throw std::runtime_error("a worker process failed (status " + std::to_string(status) + ")");
-  }
   if (done.size() != n)
     throw std::runtime_error("only " + std::to_string(done.size()) + " of " + std::to_string(n) + " tracks reported");
   return done;
