@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "control/ipopt_clock.hpp"
 #include "control/ipopt_lock.hpp"
 #include "control/mpc_problem.hpp"
 #include "control/mpc_tnlp.hpp"
@@ -220,6 +221,7 @@ class MpcCore final : public NonlinearMpc::Impl {
       }
       tnlp.ResetAccounting();
       try {
+        const IpoptClockScope cheap_task_timers;  // ipopt_clock.hpp
         ret = reoptimize_ok_ ? app_->ReOptimizeTNLP(tnlp_) : app_->OptimizeTNLP(tnlp_);
       } catch (...) {
         ret = Ipopt::Internal_Error;  // Ipopt catches its own; this is belt and braces

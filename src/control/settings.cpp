@@ -93,13 +93,17 @@ MpcSettings MpcSettings::ReferenceProblem() {
 MpcSettings MpcSettings::ReferenceClosedLoop() {
   MpcSettings s = ReferenceProblem();
   // Measured on the reference closed loop, idle machine (docs/mpc.md): the shifted primal-dual
-  // warm start with mu_init 1e-3 takes 8.5 iterations (median) and 9.7-9.9 ms; the primal warm
-  // start 10 iterations; adaptive mu needs fewer iterations (6) but more back-solves per
-  // iteration (12.2 ms). Monotone mu keeps the t0 solve at Ipopt's 8 iterations.
+  // warm start with monotone mu and mu_init 1e-5 takes 7 iterations (median) and 6.7-6.8 ms,
+  // against 8.5 iterations and 8.1-8.8 ms with 1e-3 in the same runs; the primal warm start takes
+  // 10 iterations; adaptive mu needs fewer iterations (6) but more back-solves per iteration.
+  // Where the keep-out constraints become active the primal-dual attempt can run out of its
+  // iterations and the primal retry solves it (all 100 steps solved). Monotone mu keeps the t0
+  // solve at Ipopt's 8 iterations.
   s.ipopt.warm_start_multipliers = true;
-  s.ipopt.warm_start_mu_init = 1e-3;
+  s.ipopt.warm_start_mu_init = 1e-5;
   return s;
 }
+
 MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m) {
   MpcSettings s;
   const VehicleParameters v = VehicleParameters::Bmw320i();

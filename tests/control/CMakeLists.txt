@@ -4,6 +4,9 @@
 safelane_add_test(test_control LABEL unit
   SOURCES test_mpc_derivatives.cpp
   DEPS safelane::control)
+safelane_add_test(test_ipopt_clock LABEL integration
+  SOURCES test_ipopt_clock.cpp
+  DEPS safelane::control)
 safelane_add_test(test_control_ipopt LABEL integration
   SOURCES test_mpc_ipopt.cpp
   DEPS safelane::control PkgConfig::IPOPT)
