@@ -16,9 +16,10 @@
 //
 // Derivatives: the models are translation invariant (their Derivative ignores X and Y), so the
 // RK4 step depends on X_k, Y_k only through the identity and its Jacobian and Hessian are
-// those of the n_r = n_x - 2 + n_u "reduced" variables (psi, speeds, inputs), obtained in one
-// pass of the templated model on Dual2<n_r> (exact second-order forward AD). The constructor
-// checks the translation invariance numerically.
+// those of the n_r = n_x - 2 + n_u "reduced" variables (psi, speeds, inputs). They are also
+// rotation equivariant, so one pass of the templated model on Dual2<n_r - 1> (exact
+// second-order forward AD in the speeds and inputs) gives them all, the heading's in closed
+// form (EnsureDerivatives). The constructor checks both properties numerically.
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -103,7 +104,7 @@ class MpcProblem {
 
   MpcProblem(const Model& model, const MpcSettings& s, int n_obstacles)
       : model_(model), s_(s), N_(s.horizon_steps), n_obs_(n_obstacles) {
-    CheckTranslationInvariance();
+    CheckPlanarEquivariance();
     rate_on_ = std::isfinite(s.max_steering_rate_radps);
     lat_on_ = std::isfinite(s.max_lateral_accel_mps2);
     soft_ = s.safety.soft;
@@ -516,28 +517,70 @@ class MpcProblem {
     values_valid_ = true;
   }
 
+  // The RK4 step's derivatives in one pass on Dual2<kNr - 1>. The models are planar rigid-body
+  // models, equivariant under rotations of the road plane as well as translations (the
+  // constructor checks both numerically): with d = RK4(0, 0, 0, v, u) the step taken from the
+  // origin at heading 0 (v the body-frame speeds, u the inputs) and R(psi) the rotation by psi,
+  //   RK4(X, Y, psi, v, u) = ((X, Y) + R(psi) (d_X, d_Y), psi + d_psi, d_v).
+  // So the pass seeds only v and u (psi and the position are constants), and the derivatives in
+  // psi follow in closed form: d/dpsi R = R J and d2/dpsi2 R = -R, J the rotation by pi/2. One
+  // variable fewer makes the second-order pass, most of the evaluation time, about a third cheaper.
   void EnsureDerivatives(const double* w) {
     if (derivs_valid_) return;
-    using SD = typename Model::template State<D2>;
-    using ID = typename Model::template Input<D2>;
+    using DV = Dual2<kNr - 1>;
+    using SV = typename Model::template State<DV>;
+    using IV = typename Model::template Input<DV>;
+    static_assert(kPsi == 2, "layout: X, Y, psi, then the body-frame speeds");
     for (int k = 0; k < N_; ++k) {
-      SD x;
-      ID u;
-      x(0) = D2(w[StateIndex(k, 0)]);
-      x(1) = D2(w[StateIndex(k, 1)]);
-      for (int i = 2; i < kNx; ++i) x(i) = D2::Variable(w[StateIndex(k, i)], i - 2);
-      for (int j = 0; j < kNu; ++j) u(j) = D2::Variable(w[InputIndex(k, j)], kNx - 2 + j);
-      const SD phi = Rk4Step<Model, D2>(model_, x, u, s_.step_s, s_.rk4_substeps);
-      for (int i = 0; i < kNx; ++i) {
-        phi_[k](i) = phi(i).v;
-        for (int r = 0; r < kNr; ++r) phi_grad_[k](i, r) = phi(i).g[r];
-        for (int t = 0; t < D2::kHess; ++t) phi_hess_[k](t, i) = phi(i).h[t];
+      SV x;
+      IV u;
+      for (int i = 0; i <= kPsi; ++i) x(i) = DV(0.0);
+      for (int i = kPsi + 1; i < kNx; ++i) x(i) = DV::Variable(w[StateIndex(k, i)], i - kPsi - 1);
+      for (int j = 0; j < kNu; ++j) u(j) = DV::Variable(w[InputIndex(k, j)], kNx - kPsi - 1 + j);
+      const SV d = Rk4Step<Model, DV>(model_, x, u, s_.step_s, s_.rk4_substeps);
+      const double psi = w[StateIndex(k, kPsi)];
+      const double c = std::cos(psi), sn = std::sin(psi);
+      const DV& dx = d(0);
+      const DV& dy = d(1);
+      State& phi = phi_[k];
+      auto& G = phi_grad_[k];
+      auto& H = phi_hess_[k];
+      phi(0) = w[StateIndex(k, 0)] + c * dx.v - sn * dy.v;
+      phi(1) = w[StateIndex(k, 1)] + sn * dx.v + c * dy.v;
+      phi(kPsi) = psi + d(kPsi).v;
+      for (int i = kPsi + 1; i < kNx; ++i) phi(i) = d(i).v;
+      // Reduced variable 0 is psi; reduced variable r >= 1 is variable r - 1 of the pass.
+      G.col(0).setZero();
+      G(0, 0) = -sn * dx.v - c * dy.v;
+      G(1, 0) = c * dx.v - sn * dy.v;
+      G(kPsi, 0) = 1.0;
+      for (int r = 1; r < kNr; ++r) {
+        G(0, r) = c * dx.g[r - 1] - sn * dy.g[r - 1];
+        G(1, r) = sn * dx.g[r - 1] + c * dy.g[r - 1];
+        for (int i = kPsi; i < kNx; ++i) G(i, r) = d(i).g[r - 1];
+      }
+      H.setZero();
+      H(D2::Index(0, 0), 0) = -c * dx.v + sn * dy.v;
+      H(D2::Index(0, 0), 1) = -sn * dx.v - c * dy.v;
+      for (int r = 1; r < kNr; ++r) {
+        H(D2::Index(r, 0), 0) = -sn * dx.g[r - 1] - c * dy.g[r - 1];
+        H(D2::Index(r, 0), 1) = c * dx.g[r - 1] - sn * dy.g[r - 1];
+        for (int q = 1; q <= r; ++q) {
+          const int t = D2::Index(r, q), tv = DV::Index(r - 1, q - 1);
+          H(t, 0) = c * dx.h[tv] - sn * dy.h[tv];
+          H(t, 1) = sn * dx.h[tv] + c * dy.h[tv];
+          for (int i = kPsi; i < kNx; ++i) H(t, i) = d(i).h[tv];
+        }
       }
       if (lat_on_) {
-        const D2 ay = Traits::template LateralAccel<D2>(model_, x, u);
+        // The lateral acceleration depends on the body-frame speeds and inputs only.
+        const DV ay = Traits::template LateralAccel<DV>(model_, x, u);
         lat_val_[k] = ay.v;
-        for (int r = 0; r < kNr; ++r) lat_grad_[k](r) = ay.g[r];
-        for (int t = 0; t < D2::kHess; ++t) lat_hess_[k](t) = ay.h[t];
+        lat_grad_[k](0) = 0.0;
+        for (int r = 1; r < kNr; ++r) lat_grad_[k](r) = ay.g[r - 1];
+        lat_hess_[k].setZero();
+        for (int r = 1; r < kNr; ++r)
+          for (int q = 1; q <= r; ++q) lat_hess_[k](D2::Index(r, q)) = ay.h[DV::Index(r - 1, q - 1)];
       }
     }
     values_valid_ = true;
@@ -637,17 +680,31 @@ class MpcProblem {
     hess_map_.clear();
   }
 
-  void CheckTranslationInvariance() const {
+  /// The derivative pass relies on translation and rotation equivariance (EnsureDerivatives);
+  /// checked here for the model and parameters at hand, at a generic state.
+  void CheckPlanarEquivariance() const {
     State x = State::Zero();
+    for (int i = kPsi + 1; i < kNx; ++i) x(i) = 0.3 * (i - kPsi);
     x(kSpeed) = 20.0;
     Input u;
     u << 0.05, 0.5;
     const State f0 = model_.template Derivative<double>(x, u);
+    const double lat0 = Traits::template LateralAccel<double>(model_, x, u);
+    const double psi = 0.7;
     x(0) = 123.0;
     x(1) = -7.0;
+    x(kPsi) = psi;
     const State f1 = model_.template Derivative<double>(x, u);
-    if ((f0 - f1).cwiseAbs().maxCoeff() > 0.0)
-      throw std::logic_error("MpcProblem: the model's derivative depends on X or Y (must be translation invariant)");
+    const double lat1 = Traits::template LateralAccel<double>(model_, x, u);
+    const double c = std::cos(psi), sn = std::sin(psi);
+    State rotated = f0;
+    rotated(0) = c * f0(0) - sn * f0(1);
+    rotated(1) = sn * f0(0) + c * f0(1);
+    // Rounding of the trigonometric functions in the model: a few ulp of the largest rate.
+    const double tol = 1e-12 * (1.0 + f0.cwiseAbs().maxCoeff());
+    if ((rotated - f1).cwiseAbs().maxCoeff() > tol || std::abs(lat1 - lat0) > tol)
+      throw std::logic_error("MpcProblem: the model is not translation and rotation equivariant "
+                             "(its derivative must depend on X, Y and psi only through the rotation of the velocity)");
   }
 
   Model model_;

@@ -31,7 +31,9 @@ struct Fixture {
   MpcProblem<Model> p;
   std::vector<double> w;
   std::vector<double> lambda;
-  Fixture(const Model& model, const MpcSettings& s, const MpcScenario& sc, unsigned seed)
+  /// heading_offset_rad turns every stage's heading by that much (the derivative pass treats
+  /// the heading in closed form: exercise it far from 0).
+  Fixture(const Model& model, const MpcSettings& s, const MpcScenario& sc, unsigned seed, double heading_offset_rad = 0.0)
       : p(model, s, static_cast<int>(sc.obstacles.size())) {
     ControlInput up;
     up.steering_rad = 0.01;
@@ -48,6 +50,7 @@ struct Fixture {
     }
     for (int k = 0; k <= s.horizon_steps; ++k)
       for (int i = 0; i < Model::kStates; ++i) w[MpcProblem<Model>::StateIndex(k, i)] += (i < 2 ? 0.5 : 0.02) * pert(rng);
+    for (int k = 0; k <= s.horizon_steps; ++k) w[MpcProblem<Model>::StateIndex(k, 2)] += heading_offset_rad;
     for (int j = 0; j < p.n_safety() && p.soft(); ++j) w[p.SlackIndex(j)] = 0.1 + 0.05 * pert(rng);
     lambda.resize(p.m());
     for (double& l : lambda) l = pert(rng);
@@ -191,6 +194,22 @@ TEST_CASE("MPC NLP derivatives match central differences (dynamic bicycle, defau
     CHECK(f.GradientError() < kCentralDifferenceTolerance);
     CHECK(f.JacobianError() < kCentralDifferenceTolerance);
     CHECK(f.HessianError() < kHessianTolerance);
+  }
+}
+
+TEST_CASE("MPC NLP derivatives match central differences far from heading 0", "[unit][control][derivatives]") {
+  const MpcScenario sc = NmpcDefaultScenario();
+  for (const double heading : {0.9, -2.5}) {
+    INFO("heading offset " << heading << " rad");
+    MpcSettings s = AllConstraintsOn(sc.settings, 5);
+    Fixture<DynamicBicycle> fd(sc.dynamic, s, sc, kSeed + 4, heading);
+    CHECK(fd.JacobianError() < kCentralDifferenceTolerance);
+    CHECK(fd.HessianError() < kHessianTolerance);
+    const MpcScenario ref = NmpcReferenceScenario();
+    Fixture<KinematicBicycle> fk(ref.kinematic, AllConstraintsOn(MpcSettings::DynamicDefault(-5.625, 5.625), 5), ref,
+                                 kSeed + 5, heading);
+    CHECK(fk.JacobianError() < kCentralDifferenceTolerance);
+    CHECK(fk.HessianError() < kHessianTolerance);
   }
 }
 
