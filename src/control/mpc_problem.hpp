@@ -22,6 +22,8 @@
 // form (EnsureDerivatives). The constructor checks both properties numerically.
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -127,6 +129,7 @@ class MpcProblem {
     lat_val_.assign(N_, 0.0);
     lat_grad_.resize(N_);
     lat_hess_.resize(N_);
+    passes_.resize(N_);
     BuildJacobianStructure();
     BuildHessianStructure();
   }
@@ -145,6 +148,8 @@ class MpcProblem {
   static int InputIndex(int k, int j) { return k * kL + kNx + j; }
   int SlackIndex(int j) const { return n_base_ + j; }
   const Model& model() const { return model_; }
+  /// Second-order stage passes computed so far (the rest were reused; for tests and benchmarks).
+  long stage_passes() const { return stage_passes_; }
 
   /// Sets the data of one solve: initial state, previous input, references, obstacles.
   void SetData(double t0_s, const State& x_init, const ControlInput& u_prev, const MpcReference& reference,
@@ -525,19 +530,39 @@ class MpcProblem {
   // So the pass seeds only v and u (psi and the position are constants), and the derivatives in
   // psi follow in closed form: d/dpsi R = R J and d2/dpsi2 R = -R, J the rotation by pi/2. One
   // variable fewer makes the second-order pass, most of the evaluation time, about a third cheaper.
+  //
+  // The pass of a stage depends on nothing but its speeds and inputs (the model and step are
+  // fixed for the life of the problem), so it is kept with those values as its key and reused
+  // when a later evaluation point has them bit for bit: Ipopt evaluates the Jacobian at the
+  // starting point for its gradient-based scaling and again after pushing that point off its
+  // bounds (usually only slacks move), and a warm start's stage k is the previous solution's
+  // stage k + 1, whose pass is the last one made there. A warm solve of one iteration then
+  // takes about one pass instead of three.
   void EnsureDerivatives(const double* w) {
     if (derivs_valid_) return;
-    using DV = Dual2<kNr - 1>;
-    using SV = typename Model::template State<DV>;
-    using IV = typename Model::template Input<DV>;
     static_assert(kPsi == 2, "layout: X, Y, psi, then the body-frame speeds");
     for (int k = 0; k < N_; ++k) {
-      SV x;
-      IV u;
-      for (int i = 0; i <= kPsi; ++i) x(i) = DV(0.0);
-      for (int i = kPsi + 1; i < kNx; ++i) x(i) = DV::Variable(w[StateIndex(k, i)], i - kPsi - 1);
-      for (int j = 0; j < kNu; ++j) u(j) = DV::Variable(w[InputIndex(k, j)], kNx - kPsi - 1 + j);
-      const SV d = Rk4Step<Model, DV>(model_, x, u, s_.step_s, s_.rk4_substeps);
+      StageKey key;
+      for (int i = kPsi + 1; i < kNx; ++i) key[i - kPsi - 1] = w[StateIndex(k, i)];
+      for (int j = 0; j < kNu; ++j) key[kNx - kPsi - 1 + j] = w[InputIndex(k, j)];
+      StagePass& pass = passes_[k];
+      if (!pass.Matches(key)) {
+        if (k + 1 < N_ && passes_[k + 1].Matches(key)) {
+          pass = passes_[k + 1];
+        } else {
+          SV x;
+          IV u;
+          for (int i = 0; i <= kPsi; ++i) x(i) = DV(0.0);
+          for (int i = kPsi + 1; i < kNx; ++i) x(i) = DV::Variable(key[i - kPsi - 1], i - kPsi - 1);
+          for (int j = 0; j < kNu; ++j) u(j) = DV::Variable(key[kNx - kPsi - 1 + j], kNx - kPsi - 1 + j);
+          pass.d = Rk4Step<Model, DV>(model_, x, u, s_.step_s, s_.rk4_substeps);
+          if (lat_on_) pass.lat = Traits::template LateralAccel<DV>(model_, x, u);
+          pass.key = key;
+          pass.valid = true;
+          ++stage_passes_;
+        }
+      }
+      const SV& d = pass.d;
       const double psi = w[StateIndex(k, kPsi)];
       const double c = std::cos(psi), sn = std::sin(psi);
       const DV& dx = d(0);
@@ -574,7 +599,7 @@ class MpcProblem {
       }
       if (lat_on_) {
         // The lateral acceleration depends on the body-frame speeds and inputs only.
-        const DV ay = Traits::template LateralAccel<DV>(model_, x, u);
+        const DV& ay = pass.lat;
         lat_val_[k] = ay.v;
         lat_grad_[k](0) = 0.0;
         for (int r = 1; r < kNr; ++r) lat_grad_[k](r) = ay.g[r - 1];
@@ -721,6 +746,21 @@ class MpcProblem {
   Eigen::Vector2d u_prev_ = Eigen::Vector2d::Zero();
   std::vector<MpcTarget> ref_;
   std::vector<ObstacleData> obstacles_;
+
+  using DV = Dual2<kNr - 1>;
+  using SV = typename Model::template State<DV>;
+  using IV = typename Model::template Input<DV>;
+  using StageKey = std::array<double, kNr - 1>;
+  /// One stage's second-order pass, keyed by its speeds and inputs (EnsureDerivatives).
+  struct StagePass {
+    bool valid = false;
+    StageKey key{};
+    SV d;
+    DV lat;
+    bool Matches(const StageKey& k) const { return valid && std::memcmp(key.data(), k.data(), sizeof(StageKey)) == 0; }
+  };
+  std::vector<StagePass> passes_;
+  long stage_passes_ = 0;
 
   bool values_valid_ = false, derivs_valid_ = false;
   std::vector<State> phi_;

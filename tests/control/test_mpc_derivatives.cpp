@@ -289,3 +289,51 @@ TEST_CASE("warm start: the previous solution shifted by one stage", "[unit][cont
   const auto xn = Rk4Step<KinematicBicycle, double>(sc.kinematic, xl, ul, sc.settings.step_s);
   for (int i = 0; i < 4; ++i) CHECK(w[P::StateIndex(N, i)] == xn(i));
 }
+
+TEST_CASE("stage passes are reused only where a stage's speeds and inputs are unchanged", "[unit][control][derivatives]") {
+  const MpcScenario sc = NmpcDefaultScenario();
+  const MpcSettings s = AllConstraintsOn(sc.settings, 6);
+  Fixture<DynamicBicycle> f(sc.dynamic, s, sc, kSeed + 6);
+  using P = MpcProblem<DynamicBicycle>;
+  const int N = s.horizon_steps;
+  // The reference: a problem that has never seen any other point.
+  auto fresh = [&](const std::vector<double>& w) {
+    Fixture<DynamicBicycle> g(sc.dynamic, s, sc, kSeed + 6);
+    return std::make_pair(g.DenseJacobian(w), g.DenseHessian(w, 0.7));
+  };
+  const std::vector<double> w1 = f.w;
+  f.DenseJacobian(w1);
+  const long after_first = f.p.stage_passes();
+  CHECK(after_first == N);
+
+  SECTION("a point that differs only in positions, headings and slacks reuses every pass, exactly") {
+    std::vector<double> w2 = w1;
+    for (int k = 0; k <= N; ++k) {
+      w2[P::StateIndex(k, 0)] += 3.0;
+      w2[P::StateIndex(k, 2)] += 0.4;
+    }
+    for (int j = 0; j < f.p.n_safety(); ++j) w2[f.p.SlackIndex(j)] += 0.01;
+    const Eigen::MatrixXd J = f.DenseJacobian(w2), H = f.DenseHessian(w2, 0.7);
+    CHECK(f.p.stage_passes() == after_first);
+    const auto [Jf, Hf] = fresh(w2);
+    CHECK((J - Jf).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((H - Hf).cwiseAbs().maxCoeff() == 0.0);
+  }
+  SECTION("a changed speed or input recomputes that stage") {
+    std::vector<double> w2 = w1;
+    w2[P::StateIndex(2, DynamicBicycle::kVy)] += 1e-9;
+    w2[P::InputIndex(4, 1)] += 0.1;
+    const Eigen::MatrixXd H = f.DenseHessian(w2, 0.7);
+    CHECK(f.p.stage_passes() == after_first + 2);
+    CHECK((H - fresh(w2).second).cwiseAbs().maxCoeff() == 0.0);
+  }
+  SECTION("the shifted start reuses stage k + 1 for stage k") {
+    std::vector<double> w2(f.p.n());
+    f.p.ShiftedStart(w1.data(), w2.data());
+    const Eigen::MatrixXd J = f.DenseJacobian(w2);
+    // Stage 0 gets x_init's speeds; stages 1 .. N - 2 are the old 2 .. N - 1; stage N - 1 is the
+    // old state N (never a stage) with the last input repeated.
+    CHECK(f.p.stage_passes() == after_first + 2);
+    CHECK((J - fresh(w2).first).cwiseAbs().maxCoeff() == 0.0);
+  }
+}
