@@ -3,6 +3,7 @@
 
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -266,7 +267,7 @@ class MpcCore final : public NonlinearMpc::Impl {
       has_prev_ = has_plan_ = has_multipliers_ = true;
       fallback_shifts_ = 0;
     } else {
-      if (has_plan_ && static_cast<int>(plan_.size()) == p.n() && fallback_shifts_ + 1 < N) {
+      if (has_plan_ && static_cast<int>(plan_.size()) == p.n() && fallback_shifts_ < std::min(s.max_shifted_plan_fallbacks, N - 1)) {
         plan.assign(p.n(), 0.0);
         p.ShiftedStart(plan_.data(), plan.data());
         plan_ = plan;

@@ -75,6 +75,7 @@ void MpcSettings::Validate(const std::string& prefix) const {
   safety.Validate(prefix + ".safety");
   ipopt.Validate(prefix + ".ipopt");
   detail::RequireInRange(fallback_decel_mps2, 0.0, 15.0, prefix + ".fallback_decel_mps2");
+  if (max_shifted_plan_fallbacks < 0) throw InvalidParameter(prefix + ".max_shifted_plan_fallbacks", "must be >= 0");
 }
 
 MpcSettings MpcSettings::ReferenceProblem() {

@@ -301,6 +301,7 @@ void Fields(V& v, Ref<V, MpcSettings> s) {
   v("safety", s.safety);
   v("ipopt", s.ipopt);
   v("fallback_decel_mps2", s.fallback_decel_mps2);
+  v("max_shifted_plan_fallbacks", s.max_shifted_plan_fallbacks);
 }
 template <typename V>
 void Fields(V& v, Ref<V, MpcControllerOptions> s) {

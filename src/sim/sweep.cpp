@@ -167,7 +167,8 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
   static const std::vector<std::string> names = {
       "max_rai_gap", "mean_rai_gap", "max_rai_field", "mean_rai_field", "max_rai_gap_predicted", "min_gap_m",
       "min_ttc_s", "max_decel_mps2", "rms_jerk_mps3", "lane_change_completion_s", "mean_speed_mps",
-      "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks"};
+      "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks",
+      "realtime_factor"};  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
   return names;
 }
 

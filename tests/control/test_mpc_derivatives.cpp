@@ -263,6 +263,9 @@ TEST_CASE("MPC settings validation names the field", "[unit][control]") {
   s = MpcSettings();
   s.ipopt.mu_strategy = "fast";
   CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.ipopt.mu_strategy"));
+  s = MpcSettings();
+  s.max_shifted_plan_fallbacks = -1;
+  CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.max_shifted_plan_fallbacks"));
   CHECK_NOTHROW(MpcSettings::ReferenceProblem().Validate());
   CHECK_NOTHROW(MpcSettings::DynamicDefault(-5.625, 5.625).Validate());
 }

@@ -212,6 +212,23 @@ TEST_CASE("a forced failure (iteration limit 1) falls back to a documented safe 
   CHECK(fb.first_input.steering_rad == Approx(ok.inputs(1, 0)));
   CHECK(fb.first_input.accel_mps2 == Approx(ok.inputs(1, 1)));
   CHECK(fb.stats.max_safety_violation > 0.5);  // the fallback's violation is reported
+  // Still blocked (the same infeasible problem again): the shifted plan serves
+  // max_shifted_plan_fallbacks steps in a row, then the controller brakes in lane (a stale plan
+  // is not followed into a changed world).
+  const int max_shifts = two.settings.max_shifted_plan_fallbacks;
+  REQUIRE(max_shifts >= 1);
+  int shifts = 1;
+  MpcSolution next = fb;
+  for (int step = 2; step <= max_shifts + 1; ++step) {
+    next = mpc2->Solve(sc.t0_s + 0.1, x1, ControlInput{ok.inputs(0, 0), ok.inputs(0, 1)}, *sc.reference, blocked,
+                       MpcStart::kWarm);
+    INFO("repeat " << step << ": " << next.stats.message);
+    REQUIRE_FALSE(IsSolved(next.stats.status));
+    if (next.stats.fallback == MpcFallback::kShiftedPlan) ++shifts;
+  }
+  CHECK(shifts == max_shifts);
+  CHECK(next.stats.fallback == MpcFallback::kBrakeInLane);
+  CHECK(next.first_input.accel_mps2 == -two.settings.fallback_decel_mps2);
 }
 
 TEST_CASE("warm starts are equal or better than cold starts on the reference closed loop", "[integration][control]") {

@@ -129,6 +129,11 @@ struct MpcSettings {
   MpcSafetyOptions safety;
   IpoptSettings ipopt;
   double fallback_decel_mps2 = 4.0;       ///< braking in lane when no previous plan is left
+  /// Unsolved steps in a row that may reuse the previous plan shifted by one stage before the
+  /// fallback brakes in lane. The plan was made for a world that has moved on: in the
+  /// emergency-braking family, 20-40 steps of a stale plan that re-accelerated ran the ego
+  /// into the braking truck (docs/closed-loop.md, "Monte-Carlo results"). At most N - 1.
+  int max_shifted_plan_fallbacks = 3;
   void Validate(const std::string& prefix = "mpc") const;
 
   /// The NMPC reference problem of NMPC-BENCHMARK.md (kinematic model, ellipses, hard).
