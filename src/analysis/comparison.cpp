@@ -31,6 +31,7 @@ void LaneChangeComparisonOptions::Validate(const std::string& prefix) const {
   plant.Validate(prefix + ".plant");
   vehicle.Validate(prefix + ".vehicle");
   detail::RequireNonNegative(road_margin_m, prefix + ".road_margin_m");
+  mpc_model.Validate(prefix + ".mpc_model");
   detail::RequireNonNegative(tail_s, prefix + ".tail_s");
   detail::RequirePositive(comfort_sample_step_s, prefix + ".comfort_sample_step_s");
   detail::RequirePositive(leader_length_m, prefix + ".leader_length_m");
@@ -156,7 +157,7 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   s.ego_geometry = options.vehicle.geometry;
   s.min_y_m = road.RightEdgeY() - options.road_margin_m + 0.5 * options.vehicle.geometry.width_m;
   s.max_y_m = road.LeftEdgeY() + options.road_margin_m - 0.5 * options.vehicle.geometry.width_m;
-  NonlinearMpc mpc(DynamicBicycle(options.vehicle, options.plant.model), s);
+  NonlinearMpc mpc(DynamicBicycle(options.vehicle, options.mpc_model), s);
   VehicleState x0;
   x0.x_m = req.ego.x_m;
   x0.y_m = req.ego.y_m;

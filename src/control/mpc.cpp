@@ -15,6 +15,7 @@
 #include "control/mpc_problem.hpp"
 #include "control/mpc_tnlp.hpp"
 #include "safelane/core/error.hpp"
+#include "safelane/dynamics/rk4_stability.hpp"
 
 namespace safelane {
 
@@ -314,20 +315,42 @@ class MpcCore final : public NonlinearMpc::Impl {
   }
 
  private:
+  // Braking in lane. The road runs along X (as the Y bounds assume), so the steering brings the
+  // heading back to 0 and holds the centre at its lateral position clamped into the Y bounds: a
+  // car that braked with its steering at 0 kept any heading it had and could stop outside the
+  // bounds, which made every later problem infeasible. A first-order heading loop (time constant
+  // kHeadingTime_s) under a lateral loop that aims at a point kLookahead_m down the road (heading
+  // correction at most kMaxHeadingCorrection_rad; by distance, not time, so that it fades as the
+  // car stops), steering through the kinematic relation r = v tan(delta) / L, inside the steering
+  // and steering-rate limits. Project choices, not tuned to a scenario.
   void BrakeInLane(Problem& p, std::vector<double>& plan) const {
+    constexpr double kHeadingTime_s = 0.5, kLookahead_m = 15.0, kMaxHeadingCorrection_rad = 0.1;
+    constexpr double kMinSteeringSpeed_mps = 1.0;  // below, the law would ask for full lock
+    using Traits = MpcModelTraits<Model>;
     const MpcSettings& s = settings;
+    const double wheelbase_m = Traits::Wheelbase(p.model());
     typename Problem::State x = p.x_init();
-    typename Problem::Input u;
-    u << 0.0, -s.fallback_decel_mps2;
+    const double y_hold_m = std::clamp(x(1), s.min_y_m, s.max_y_m);
+    const double max_step_rad = std::isfinite(s.max_steering_rate_radps) ? s.max_steering_rate_radps * s.step_s : kMpcInfinity;
+    double steer_rad = p.u_prev()(0);
     for (int k = 0; k <= s.horizon_steps; ++k) {
       for (int i = 0; i < kNx; ++i) plan[Problem::StateIndex(k, i)] = x(i);
       if (k == s.horizon_steps) break;
+      const double v_mps = std::max(x(Traits::kSpeed), kMinSteeringSpeed_mps);
+      const double heading_goal_rad =
+          std::clamp(-(x(1) - y_hold_m) / kLookahead_m, -kMaxHeadingCorrection_rad, kMaxHeadingCorrection_rad);
+      const double psi_rad = std::remainder(x(Traits::kPsi), 2.0 * M_PI);
+      const double yaw_rate_goal_radps = (heading_goal_rad - psi_rad) / kHeadingTime_s;
+      const double wanted_rad = std::atan(wheelbase_m * yaw_rate_goal_radps / v_mps);
+      steer_rad = std::clamp(std::clamp(wanted_rad, steer_rad - max_step_rad, steer_rad + max_step_rad),
+                             -s.max_steering_rad, s.max_steering_rad);
+      typename Problem::Input u;
+      u << steer_rad, -s.fallback_decel_mps2;
       plan[Problem::InputIndex(k, 0)] = u(0);
       plan[Problem::InputIndex(k, 1)] = u(1);
       // Hold at standstill rather than reverse (the kinematic model has no standstill hold).
-      typename Problem::Input uk = u;
-      if (x(MpcModelTraits<Model>::kSpeed) <= s.fallback_decel_mps2 * s.step_s) uk(1) = 0.0;
-      x = Rk4Step<Model, double>(p.model(), x, uk, s.step_s, s.rk4_substeps);
+      if (x(Traits::kSpeed) <= s.fallback_decel_mps2 * s.step_s) u(1) = 0.0;
+      x = Rk4Step<Model, double>(p.model(), x, u, s.step_s, s.rk4_substeps);
     }
   }
 
@@ -346,12 +369,36 @@ class MpcCore final : public NonlinearMpc::Impl {
 
 }  // namespace
 
+namespace {
+// A prediction model whose RK4 discretisation amplifies its decaying modes makes an NLP that
+// Ipopt needs hundreds of iterations for (docs/mpc.md, "Low speed"); refuse it up front.
+template <typename Model>
+void RequireStableDiscretisation(const Model& model, const MpcSettings& s) {
+  constexpr double kMaxSpeed_mps = 60.0, kSpeedStep_mps = 0.1;
+  const double h = s.step_s / s.rk4_substeps;
+  const Rk4StabilityCheck c =
+      StraightDrivingRk4Stability(model, MpcModelTraits<Model>::kSpeed, h, 0.0, kMaxSpeed_mps, kSpeedStep_mps);
+  if (c.stable()) return;
+  int needed = s.rk4_substeps;
+  while (needed < 64 && !StraightDrivingRk4Stability(model, MpcModelTraits<Model>::kSpeed, s.step_s / needed, 0.0,
+                                                    kMaxSpeed_mps, kSpeedStep_mps).stable())
+    ++needed;
+  std::ostringstream msg;
+  msg << "an RK4 sub-step of " << h << " s is unstable for the model's lateral mode at " << c.worst_speed_mps
+      << " m/s (amplification " << c.max_amplification << " per sub-step); use rk4_substeps >= " << needed
+      << " or a dynamic bicycle blended to the kinematic model up to a higher speed (MpcDynamicBicycleOptions())";
+  throw InvalidParameter("mpc.rk4_substeps", msg.str());
+}
+}  // namespace
+
 NonlinearMpc::NonlinearMpc(const DynamicBicycle& model, const MpcSettings& settings) {
   settings.Validate();
+  RequireStableDiscretisation(model, settings);
   impl_ = std::make_unique<MpcCore<DynamicBicycle>>(model, settings);
 }
 NonlinearMpc::NonlinearMpc(const KinematicBicycle& model, const MpcSettings& settings) {
   settings.Validate();
+  RequireStableDiscretisation(model, settings);
   impl_ = std::make_unique<MpcCore<KinematicBicycle>>(model, settings);
 }
 NonlinearMpc::~NonlinearMpc() = default;

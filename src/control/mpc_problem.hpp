@@ -59,6 +59,7 @@ struct MpcModelTraits<KinematicBicycle> {
     x << s.x_m, s.y_m, s.heading_rad, s.speed_mps();
     return x;
   }
+  static double Wheelbase(const KinematicBicycle& m) { return m.cg_to_front_axle_m() + m.cg_to_rear_axle_m(); }
 };
 
 template <>
@@ -75,6 +76,7 @@ struct MpcModelTraits<DynamicBicycle> {
     x << s.x_m, s.y_m, s.heading_rad, s.vx_mps, s.vy_mps, s.yaw_rate_radps;
     return x;
   }
+  static double Wheelbase(const DynamicBicycle& m) { return m.parameters().wheelbase_m(); }
 };
 
 /// One obstacle at one stage, as the constraint sees it.
@@ -188,9 +190,15 @@ class MpcProblem {
       xl[i] = -inf;
       xu[i] = inf;
     }
+    // The Y bounds widen to the initial position when the car starts outside them (after a
+    // fallback, or a plant that drifted): it may not move further out, but the problem stays
+    // feasible instead of being infeasible at stage 0 for the rest of the episode.
+    const double min_y = std::min(s_.min_y_m, x_init_(1)), max_y = std::max(s_.max_y_m, x_init_(1));
     for (int k = 0; k <= N_; ++k) {
-      if (std::isfinite(s_.min_y_m)) xl[StateIndex(k, 1)] = s_.min_y_m;
-      if (std::isfinite(s_.max_y_m)) xu[StateIndex(k, 1)] = s_.max_y_m;
+      if (std::isfinite(min_y)) xl[StateIndex(k, 1)] = min_y;
+      if (std::isfinite(max_y)) xu[StateIndex(k, 1)] = max_y;
+      // Not at k = 0: x_0 is fixed to x_init by the first constraint rows.
+      if (k > 0 && std::isfinite(s_.min_speed_mps)) xl[StateIndex(k, kSpeed)] = s_.min_speed_mps;
     }
     for (int k = 0; k < N_; ++k) {
       xl[InputIndex(k, kSteer)] = -s_.max_steering_rad;
@@ -440,6 +448,7 @@ class MpcProblem {
     return worst;
   }
   const State& x_init() const { return x_init_; }
+  const Eigen::Vector2d& u_prev() const { return u_prev_; }
   const std::vector<ObstacleData>& obstacles() const { return obstacles_; }
   int SafetyIndex(int k, int o) const { return (k - 1) * n_obs_ + o; }
 

@@ -40,7 +40,7 @@ MpcScenario NmpcDefaultScenario() {
   s.name = "default";
   s.dynamic_model = true;
   const Highway road;  // three 3.75 m lanes, lane 2 centred on y = 0
-  s.dynamic = DynamicBicycle(VehicleParameters::Bmw320i());
+  s.dynamic = DynamicBicycle(VehicleParameters::Bmw320i(), MpcDynamicBicycleOptions());
   s.settings = MpcSettings::DynamicDefault(road.RightEdgeY(), road.LeftEdgeY());
   s.closed_loop_settings = s.settings;
   Eigen::VectorXd x(6);

@@ -70,6 +70,8 @@ void MpcSettings::Validate(const std::string& prefix) const {
   if (!(min_accel_mps2 < max_accel_mps2)) throw InvalidParameter(prefix + ".min_accel_mps2", "must be < max_accel_mps2");
   if (std::isnan(min_y_m) || std::isnan(max_y_m) || !(min_y_m < max_y_m))
     throw InvalidParameter(prefix + ".min_y_m", "must be < max_y_m");
+  if (std::isnan(min_speed_mps) || min_speed_mps == kMpcInfinity)
+    throw InvalidParameter(prefix + ".min_speed_mps", "must be a number or -inf (off)");
   if (!(max_lateral_accel_mps2 > 0.0)) throw InvalidParameter(prefix + ".max_lateral_accel_mps2", "must be > 0 (inf = off)");
   ego_geometry.Validate(prefix + ".ego_geometry");
   safety.Validate(prefix + ".safety");
@@ -118,6 +120,7 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   s.min_y_m = road_min_y_m + 0.5 * v.geometry.width_m;
   s.max_y_m = road_max_y_m - 0.5 * v.geometry.width_m;
   s.max_lateral_accel_mps2 = 4.0;  // about 0.4 g, the comfort limit of METHODS.md sec. 4
+  s.min_speed_mps = 0.0;           // no reversing (the MpcSettings field says why)
   s.safety.kind = MpcSafetyOptions::Kind::kGipps;
   s.safety.soft = true;
   s.ipopt.max_iter = 100;
@@ -127,6 +130,13 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   s.ipopt.warm_start_multipliers = true;
   s.ipopt.max_wall_time_s = 0.08;  // within the 0.1 s control period
   return s;
+}
+
+DynamicBicycleOptions MpcDynamicBicycleOptions() {
+  DynamicBicycleOptions o;
+  o.blend_speed_low_mps = 3.0;
+  o.blend_speed_high_mps = 10.0;
+  return o;
 }
 
 ConstantLaneReference::ConstantLaneReference(double lane_center_y_m, double speed_mps) {

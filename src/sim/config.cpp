@@ -296,6 +296,7 @@ void Fields(V& v, Ref<V, MpcSettings> s) {
   v("max_accel_mps2", s.max_accel_mps2);
   v("min_y_m", s.min_y_m);
   v("max_y_m", s.max_y_m);
+  v("min_speed_mps", s.min_speed_mps);
   v("max_lateral_accel_mps2", s.max_lateral_accel_mps2);
   v("ego_geometry", s.ego_geometry);
   v("safety", s.safety);
@@ -306,6 +307,7 @@ void Fields(V& v, Ref<V, MpcSettings> s) {
 template <typename V>
 void Fields(V& v, Ref<V, MpcControllerOptions> s) {
   v("mpc", s.mpc);
+  v("mpc_model", s.mpc_model);
   v("planner", s.planner);
   v("replan_period_s", s.replan_period_s);
   v("obstacle_range_m", s.obstacle_range_m);

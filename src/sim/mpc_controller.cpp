@@ -46,6 +46,7 @@ MpcSettings ClosedLoopMpcSettings() {
 
 void MpcControllerOptions::Validate(const std::string& prefix) const {
   mpc.Validate(prefix + ".mpc");
+  mpc_model.Validate(prefix + ".mpc_model");
   planner.Validate(prefix + ".planner");
   detail::RequirePositive(replan_period_s, prefix + ".replan_period_s");
   detail::RequirePositive(obstacle_range_m, prefix + ".obstacle_range_m");
@@ -225,7 +226,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
     s.ego_geometry = obs.vehicle->geometry;
     s.min_y_m = road.RightEdgeY() + 0.5 * obs.vehicle->geometry.width_m;
     s.max_y_m = road.LeftEdgeY() - 0.5 * obs.vehicle->geometry.width_m;
-    mpc_ = std::make_unique<NonlinearMpc>(DynamicBicycle(*obs.vehicle), s);
+    mpc_ = std::make_unique<NonlinearMpc>(DynamicBicycle(*obs.vehicle, options_.mpc_model), s);
     planner_.emplace(options_.planner, DefaultSafeDistanceModel(), road);
   }
   if (lane_ == 0) lane_ = road.NearestLane(obs.ego.y_m);

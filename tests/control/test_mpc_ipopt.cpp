@@ -13,6 +13,7 @@
 #include "control/ipopt_lock.hpp"
 #include "control/mpc_tnlp.hpp"
 #include "safelane/control/scenarios.hpp"
+#include "safelane/core/error.hpp"
 
 using namespace safelane;
 
@@ -231,6 +232,52 @@ TEST_CASE("a forced failure (iteration limit 1) falls back to a documented safe 
   CHECK(next.first_input.accel_mps2 == -two.settings.fallback_decel_mps2);
 }
 
+TEST_CASE("braking in lane steers a drifted car back along the road and inside the Y bounds", "[integration][control]") {
+  MpcScenario sc = NmpcDefaultScenario();
+  sc.settings.ipopt.max_iter = 1;  // forced failure without a previous plan: brake in lane
+  auto mpc = MakeMpc(sc);
+  Eigen::VectorXd x = sc.x_init;
+  const double heading0_rad = 0.15;               // drifting towards the left edge
+  x(1) = sc.settings.max_y_m + 0.3;               // and already 0.3 m beyond the bound
+  x(2) = heading0_rad;
+  x(3) = 12.0;
+  const MpcSolution sol = mpc->Solve(sc.t0_s, x, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  REQUIRE(sol.stats.fallback == MpcFallback::kBrakeInLane);
+  const MpcSettings& s = sc.settings;
+  double prev_rad = sc.u_prev.steering_rad, max_heading_late_rad = 0.0;
+  for (int k = 0; k < s.horizon_steps; ++k) {
+    const double d = sol.inputs(k, 0);
+    CHECK(std::abs(d) <= s.max_steering_rad);
+    CHECK(std::abs(d - prev_rad) <= s.max_steering_rate_radps * s.step_s + 1e-12);
+    prev_rad = d;
+    CHECK(sol.inputs(k, 1) == -s.fallback_decel_mps2);
+    if (k >= s.horizon_steps / 2) max_heading_late_rad = std::max(max_heading_late_rad, std::abs(sol.states(k, 2)));
+  }
+  CHECK(sol.inputs(0, 0) < 0.0);  // steers right, against the drift
+  // The heading settles to the lateral loop's small correction towards the bound: within 0.05 rad
+  // (0.3 m beyond the bound over the 15 m look-ahead is 0.02 rad) in the second half of the 4 s
+  // horizon (heading time constant 0.5 s; the car stops after 3 s at 4 m/s^2).
+  CHECK(max_heading_late_rad < 0.05);
+  CHECK(sol.states(s.horizon_steps, 2) < 0.0);  // turned back towards the road
+  // Steering 0 would have carried it 12^2 / (2 * 4) * sin(0.15) = 2.7 m further left.
+  const double y_end_m = sol.states(s.horizon_steps, 1);
+  CHECK(y_end_m < x(1) + 0.5);
+  CHECK(sol.states(s.horizon_steps, 3) < s.fallback_decel_mps2 * s.step_s);  // stopped (standstill hold)
+
+  // The car now stands outside the Y bound: the next problem keeps it feasible (bounds widened
+  // to its position) instead of failing at stage 0.
+  MpcScenario free = sc;
+  free.settings.ipopt.max_iter = 200;
+  free.settings.ipopt.max_wall_time_s = 1e6;  // no time limit under sanitizers
+  auto mpc_free = MakeMpc(free);
+  Eigen::VectorXd stopped = sol.states.row(s.horizon_steps).transpose();
+  stopped(3) = 3.0;
+  const MpcSolution next = mpc_free->Solve(sc.t0_s, stopped, sc.u_prev, *sc.reference, {}, MpcStart::kCold);
+  INFO(next.stats.message);
+  CHECK(IsSolved(next.stats.status));
+  for (int k = 0; k <= s.horizon_steps; ++k) CHECK(next.states(k, 1) <= stopped(1) + kConstraintTolerance);
+}
+
 TEST_CASE("warm starts are equal or better than cold starts on the reference closed loop", "[integration][control]") {
   const MpcScenario sc = NmpcReferenceScenario();
   auto mpc = MakeMpc(sc);
@@ -282,4 +329,37 @@ TEST_CASE("the controller refuses use from another thread", "[integration][contr
   });
   t.join();
   CHECK(threw);
+}
+TEST_CASE("the MPC refuses a prediction model whose RK4 step is unstable", "[unit][control]") {
+  const MpcScenario sc = NmpcDefaultScenario();
+  const DynamicBicycle plant_blend(VehicleParameters::Bmw320i());  // 1-3 m/s: unstable below 7.7 m/s at 0.1 s
+  try {
+    NonlinearMpc mpc(plant_blend, sc.settings);
+    FAIL("no exception");
+  } catch (const InvalidParameter& e) {
+    CHECK(e.field() == "mpc.rk4_substeps");
+    CHECK(std::string(e.what()).find("rk4_substeps >= 3") != std::string::npos);
+  }
+  MpcSettings three = sc.settings;
+  three.rk4_substeps = 3;
+  CHECK_NOTHROW(NonlinearMpc(plant_blend, three));
+  CHECK_NOTHROW(NonlinearMpc(DynamicBicycle(VehicleParameters::Bmw320i(), MpcDynamicBicycleOptions()), sc.settings));
+}
+
+TEST_CASE("cold solves converge at low speed with the MPC's prediction model", "[integration][control]") {
+  // With the plant's 1-3 m/s blend and one RK4 step, these took 140-300 iterations or failed.
+  MpcScenario sc = NmpcDefaultScenario();
+  sc.settings.ipopt.max_wall_time_s = 1e6;  // iterations only (sanitizer builds are slow)
+  auto mpc = MakeMpc(sc);
+  for (double v : {1.0, 3.0, 5.0, 7.0}) {
+    for (double y : {0.0, 4.0}) {
+      Eigen::VectorXd x = sc.x_init;
+      x(1) = y;
+      x(3) = v;
+      const MpcSolution sol = mpc->Solve(sc.t0_s, x, sc.u_prev, *sc.reference, {}, MpcStart::kCold);
+      INFO("v = " << v << " m/s, y = " << y << " m: " << sol.stats.message);
+      CHECK(IsSolved(sol.stats.status));
+      CHECK(sol.stats.iterations <= 70);  // 18-59 measured; max_iter is 100
+    }
+  }
 }

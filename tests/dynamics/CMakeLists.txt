@@ -1,5 +1,5 @@
 safelane_add_test(test_dynamics LABEL unit
-  SOURCES test_models.cpp test_jacobians.cpp test_integrators.cpp test_parameters.cpp
+  SOURCES test_models.cpp test_jacobians.cpp test_integrators.cpp test_parameters.cpp test_rk4_stability.cpp
   DEPS safelane::dynamics)
 if(TARGET safelane_cli)
   add_test(NAME cli:plant_config

@@ -158,7 +158,7 @@ TEST_CASE("faults: a non-finite cost makes Ipopt fail, the MPC falls back with a
   // The fault under test, not the machine's speed: without the 80 ms limit (under the
   // sanitizers, on a loaded machine, the good solve below can run out of it).
   s.ipopt.max_wall_time_s = 1e6;
-  NonlinearMpc mpc(DynamicBicycle(v), s);
+  NonlinearMpc mpc(DynamicBicycle(v, MpcDynamicBicycleOptions()), s);
   VehicleState x0;
   x0.vx_mps = 25.0;
   const MpcSolution first = mpc.Solve(0.0, mpc.StateVector(x0), {}, NanReference(), {});

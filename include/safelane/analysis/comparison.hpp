@@ -34,6 +34,8 @@ struct LaneChangeComparisonOptions {
   /// The MPC: the closed loop's settings (no CPU-time limit) with at most 30 Ipopt iterations
   /// per solve; road bounds are set from the local two-lane road plus road_margin_m on either side.
   MpcSettings mpc;
+  /// The MPC's prediction model (MpcDynamicBicycleOptions() says why it is not the plant's).
+  DynamicBicycleOptions mpc_model = MpcDynamicBicycleOptions();
   EgoPlantOptions plant;
   VehicleParameters vehicle = VehicleParameters::Bmw320i();
   double road_margin_m = 1.0;        ///< lateral room beyond the two lane centres' lanes (project choice)

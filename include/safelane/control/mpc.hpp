@@ -124,6 +124,10 @@ struct MpcSettings {
   double max_accel_mps2 = 2.0;            ///< a upper bound
   double min_y_m = -kMpcInfinity;         ///< lower bound on the ego centre's Y (road edge + half width)
   double max_y_m = kMpcInfinity;          ///< upper bound on Y
+  /// Lower bound on the speed state (v, or v_x) at stages 1..N; -inf = off. The dynamic default
+  /// sets 0: without it, plans that stop behind a vehicle let Ipopt's iterates drive backwards,
+  /// where the model's standstill hold makes braking ineffective (a kink the Newton steps stall on).
+  double min_speed_mps = -kMpcInfinity;
   double max_lateral_accel_mps2 = kMpcInfinity;  ///< |a_y| limit at stages 1..N-1; inf = off
   VehicleGeometry ego_geometry;           ///< for the Gipps distance and the lateral clearance
   MpcSafetyOptions safety;
@@ -146,6 +150,15 @@ struct MpcSettings {
   static MpcSettings DynamicDefault(double road_min_y_m, double road_max_y_m);
 };
 
+/// The dynamic bicycle as the MPC's prediction model: blended to the kinematic model from 3 to
+/// 10 m/s (the plant's default blend is 1 to 3 m/s). With the default step of 0.1 s and one RK4
+/// sub-step, the purely dynamic model's lateral mode is beyond RK4's stability limit below
+/// 7.7 m/s (rk4_stability.hpp); with this blend the amplification stays below 0.53 up to 25 m/s
+/// (0.70 at 60 m/s, where the mode is slow: exp(h lambda) = 0.70).
+/// The kinematic model is accurate at the low lateral accelerations of these speeds (Kong et al.,
+/// IEEE IV 2015). Costs nothing per solve, unlike the three sub-steps the 1-3 m/s blend would need.
+DynamicBicycleOptions MpcDynamicBicycleOptions();
+
 enum class MpcStatus {
   kSolved,            ///< Ipopt converged to tol
   kSolvedAcceptable,  ///< Ipopt stopped at its acceptable level
@@ -161,7 +174,7 @@ inline bool IsSolved(MpcStatus s) { return s == MpcStatus::kSolved || s == MpcSt
 enum class MpcFallback {
   kNone,          ///< the returned plan is Ipopt's solution
   kShiftedPlan,   ///< the previous plan shifted by one stage (solve failed)
-  kBrakeInLane,   ///< steering 0, braking at fallback_decel_mps2 (solve failed, no plan left)
+  kBrakeInLane,   ///< braking at fallback_decel_mps2, steering the heading back along the road (solve failed, no plan left)
 };
 const char* ToString(MpcFallback f);
 
@@ -199,6 +212,9 @@ enum class MpcStart {
 
 class NonlinearMpc {
  public:
+  /// Throws InvalidParameter ("mpc.rk4_substeps") when one RK4 sub-step of step_s / rk4_substeps
+  /// is unstable for the model's decaying modes anywhere in 0-60 m/s of straight driving: use
+  /// more sub-steps or MpcDynamicBicycleOptions().
   NonlinearMpc(const DynamicBicycle& model, const MpcSettings& settings);
   NonlinearMpc(const KinematicBicycle& model, const MpcSettings& settings);
   ~NonlinearMpc();

@@ -44,6 +44,8 @@ struct StepRecord {
   double ttc_s = std::numeric_limits<double>::infinity();
   double solve_ms = 0.0;
   int iterations = 0;
+  int attempts = 0;        ///< Ipopt runs of the solve (a failed primal-dual warm start is retried)
+  std::string last_start;  ///< how the last attempt started: primal-dual, primal or cold
   std::string mpc_status;
   std::string fallback;
   std::string decision;

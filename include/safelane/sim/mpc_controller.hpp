@@ -36,6 +36,9 @@ struct MpcControllerOptions {
   /// closed loop bounds each solve by iterations only (no CPU-time limit), so results are
   /// reproducible bit for bit on any machine load; the benchmark reports the real-time margin.
   MpcSettings mpc = ClosedLoopMpcSettings();
+  /// The MPC's prediction model (the ego's own vehicle parameters, these options); the plant
+  /// keeps its own. MpcDynamicBicycleOptions() says why it blends up to 10 m/s.
+  DynamicBicycleOptions mpc_model = MpcDynamicBicycleOptions();
   LaneChangePlannerParameters planner;
   double replan_period_s = 0.5;     ///< how often the decision layer asks the planner (project choice)
   double obstacle_range_m = 150.0;  ///< vehicles farther than this (along x) are not given to the MPC
