@@ -27,8 +27,9 @@
 
 namespace safelane {
 
-/// MpcSettings::DynamicDefault with the CPU-time limit lifted (iteration limit kept): the
-/// closed loop's results must not depend on the machine's load.
+/// MpcSettings::DynamicDefault with the CPU-time limit lifted (iteration limit kept: the
+/// closed loop's results must not depend on the machine's load) and the whole iteration budget
+/// for the primal-dual warm start (warm_start_max_iter = max_iter; the definition says why).
 MpcSettings ClosedLoopMpcSettings();
 
 struct MpcControllerOptions {
