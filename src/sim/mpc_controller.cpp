@@ -47,6 +47,11 @@ MpcSettings ClosedLoopMpcSettings() {
   // variants: 5130 iterations in all instead of 6354; 16 emergency-braking episodes: 1 fallback
   // step instead of 23, solve p99 31-56 ms instead of 58-82 ms (docs/closed-loop.md).
   s.ipopt.warm_start_max_iter = s.ipopt.max_iter;
+  // A controller re-solves every 0.1 s from a new state: Ipopt's tol of 1e-4 (DynamicDefault:
+  // 1e-6, which the benchmark problems keep) takes 11 % fewer iterations over the base
+  // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
+  // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
+  s.ipopt.tol = 1e-4;
   return s;
 }
 

@@ -28,8 +28,9 @@
 namespace safelane {
 
 /// MpcSettings::DynamicDefault with the CPU-time limit lifted (iteration limit kept: the
-/// closed loop's results must not depend on the machine's load) and the whole iteration budget
-/// for the primal-dual warm start (warm_start_max_iter = max_iter; the definition says why).
+/// closed loop's results must not depend on the machine's load), the whole iteration budget
+/// for the primal-dual warm start (warm_start_max_iter = max_iter) and tol = 1e-4 (the
+/// definition says why).
 MpcSettings ClosedLoopMpcSettings();
 
 struct MpcControllerOptions {
