@@ -8,6 +8,8 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "safelane/dynamics/scalar.hpp"
+
 namespace safelane::control_internal {
 
 template <int N>
@@ -164,6 +166,17 @@ struct Dual2 {
 };
 
 }  // namespace safelane::control_internal
+
+namespace safelane {
+/// Dual2 applies a univariate function from its value and derivatives (scalar.hpp).
+template <int N>
+struct UnivariateChain<control_internal::Dual2<N>> {
+  static constexpr bool kAvailable = true;
+  static control_internal::Dual2<N> Apply(const control_internal::Dual2<N>& a, double f, double df, double d2f) {
+    return Chain(a, f, df, d2f);
+  }
+};
+}  // namespace safelane
 
 namespace Eigen {
 template <int N>

@@ -386,7 +386,8 @@ void RequireStableDiscretisation(const Model& model, const MpcSettings& s) {
   std::ostringstream msg;
   msg << "an RK4 sub-step of " << h << " s is unstable for the model's lateral mode at " << c.worst_speed_mps
       << " m/s (amplification " << c.max_amplification << " per sub-step); use rk4_substeps >= " << needed
-      << " or a dynamic bicycle blended to the kinematic model up to a higher speed (MpcDynamicBicycleOptions())";
+      << " or blend the dynamic bicycle to the kinematic model up to a higher speed (blend_speed_high_mps: "
+      << "MpcDynamicBicycleOptions(), the closed loop's mpc_model)";
   throw InvalidParameter("mpc.rk4_substeps", msg.str());
 }
 }  // namespace

@@ -163,6 +163,29 @@ TEST_CASE("Dual2 matches closed-form first and second derivatives", "[unit][cont
   CHECK(f.Hessian(1, 1) == Approx(fbb).epsilon(kRoundingTolerance));
 }
 
+TEST_CASE("the Magic Formula in one chain-rule step equals its elementary steps on Dual2", "[unit][control][derivatives]") {
+  // The closed-form F, F', F'' of MagicFormulaWithDerivatives, applied by Dual2 in one step,
+  // against the formula evaluated operation by operation on Dual2 (the path double and
+  // AutoDiff take), for two variables entering the slip angle nonlinearly, before, at and
+  // beyond the force peak (about 0.08 rad for the BMW 320i's tyres).
+  const TyreParameters tyre = VehicleParameters::Bmw320i().front_tyre;
+  const double load_N = 5000.0;
+  using D = Dual2<2>;
+  for (double a0 : {-0.3, -0.05, 0.0, 0.02, 0.08, 0.15, 0.6}) {
+    const D x = D::Variable(a0, 0), y = D::Variable(0.7, 1);
+    const D alpha = x + 0.1 * x * y - 0.07;  // alpha = a0 + 0.07 a0 - 0.07 at y = 0.7
+    const D fast = LateralTyreForce(TyreModel::kPacejka, alpha, load_N, tyre);
+    const D ba = tyre.B * alpha;
+    const D slow = tyre.D * load_N * sin(tyre.C * atan2(D(ba - tyre.E * (ba - atan2(ba, D(1.0)))), D(1.0)));
+    INFO("alpha = " << alpha.v);
+    CHECK(fast.v == Approx(slow.v).epsilon(kRoundingTolerance).margin(1e-9));
+    for (int i = 0; i < 2; ++i) CHECK(fast.g[i] == Approx(slow.g[i]).epsilon(kRoundingTolerance).margin(1e-7));
+    for (int t = 0; t < D::kHess; ++t) CHECK(fast.h[t] == Approx(slow.h[t]).epsilon(kRoundingTolerance).margin(1e-5));
+    // The value is the double path's, bit for bit up to rounding.
+    CHECK(fast.v == Approx(LateralTyreForce(TyreModel::kPacejka, alpha.v, load_N, tyre)).epsilon(kRoundingTolerance));
+  }
+}
+
 TEST_CASE("MPC NLP derivatives match central differences (kinematic, reference problem)", "[unit][control][derivatives]") {
   const MpcScenario sc = NmpcReferenceScenario();
   Fixture<KinematicBicycle> f(sc.kinematic, [&] { MpcSettings s = sc.settings; s.horizon_steps = 8; return s; }(), sc, kSeed);

@@ -60,12 +60,15 @@ class DynamicBicycle {
     if (ValueOf(vx) <= 0.0 && ValueOf(accel) < 0.0) accel = T(0.0);
 
     State<T> dx;
-    dx(kX) = vx * cos(psi) - vy * sin(psi);
-    dx(kY) = vx * sin(psi) + vy * cos(psi);
+    const T cos_psi = cos(psi), sin_psi = sin(psi);
+    dx(kX) = vx * cos_psi - vy * sin_psi;
+    dx(kY) = vx * sin_psi + vy * cos_psi;
     dx(kPsi) = r;
 
-    const T lambda = SmoothStep(T((vx - opt_.blend_speed_low_mps) /
-                                  (opt_.blend_speed_high_mps - opt_.blend_speed_low_mps)));
+    // The blend weight; above the blend (the usual case) a constant 1 without AD operations.
+    const double span_mps = opt_.blend_speed_high_mps - opt_.blend_speed_low_mps;
+    const bool above_blend = ValueOf(vx) >= opt_.blend_speed_high_mps;
+    const T lambda = above_blend ? T(1.0) : SmoothStep(T((vx - opt_.blend_speed_low_mps) / span_mps));
     const double lam = ValueOf(lambda);
     T vx_dot_dyn(0.0), vy_dot_dyn(0.0), r_dot_dyn(0.0);
     if (lam > 0.0) {
@@ -73,10 +76,10 @@ class DynamicBicycle {
       const T alpha_r = -Atan(T((vy - p_.cg_to_rear_axle_m * r) / vx));
       const T fyf = LateralTyreForce(opt_.tyre_model, alpha_f, fz_front_, p_.front_tyre);
       const T fyr = LateralTyreForce(opt_.tyre_model, alpha_r, fz_rear_, p_.rear_tyre);
-      const T cd = cos(delta);
+      const T fyf_body = fyf * cos(delta);  // the front force's component across the body
       vx_dot_dyn = accel + r * vy;
-      vy_dot_dyn = (fyf * cd + fyr) / p_.mass_kg - r * vx;
-      r_dot_dyn = (p_.cg_to_front_axle_m * fyf * cd - p_.cg_to_rear_axle_m * fyr) / p_.yaw_inertia_kgm2;
+      vy_dot_dyn = (fyf_body + fyr) / p_.mass_kg - r * vx;
+      r_dot_dyn = (p_.cg_to_front_axle_m * fyf_body - p_.cg_to_rear_axle_m * fyr) / p_.yaw_inertia_kgm2;
     }
     if (lam >= 1.0) {
       dx(kVx) = vx_dot_dyn;

@@ -17,6 +17,16 @@ inline double ValueOf(double x) { return x; }
 template <typename T>
 double ValueOf(const T& x) { return ValueOf(x.value()); }
 
+/// A scalar type that can apply a univariate function given its value and first two
+/// derivatives at the argument's value (the chain rule in one step). Specialised by
+/// second-order AD types, for which a function with closed-form derivatives (the tyre model)
+/// is then one operation instead of one per elementary step; double and Eigen's AutoDiffScalar
+/// evaluate the elementary steps.
+template <typename T>
+struct UnivariateChain {
+  static constexpr bool kAvailable = false;
+};
+
 /// C1 smoothstep on [0, 1]: 0 below 0, 1 above 1, 3s^2 - 2s^3 in between.
 template <typename T>
 T SmoothStep(const T& s) {
