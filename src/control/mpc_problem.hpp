@@ -344,17 +344,21 @@ class MpcProblem {
     if (lambda == nullptr) return;
     EnsureDerivatives(w);
     for (int k = 0; k < N_; ++k) {
-      const int* idx = &hess_stage_[k * D2::kHess];
+      // The stage's weighted second derivatives are summed in a local block first and
+      // scattered once (kHess entries per stage, not kHess per constraint row).
+      std::array<double, D2::kHess> block{};
       for (int i = 0; i < kNx; ++i) {
         const double l = -lambda[row_dyn_ + k * kNx + i];
         if (l == 0.0) continue;
         const double* h = phi_hess_[k].data() + i * D2::kHess;
-        for (int t = 0; t < D2::kHess; ++t) v[idx[t]] += l * h[t];
+        for (int t = 0; t < D2::kHess; ++t) block[t] += l * h[t];
       }
       if (lat_on_ && k >= 1) {
         const double l = lambda[row_lat_ + k - 1];
-        for (int t = 0; t < D2::kHess; ++t) v[idx[t]] += l * lat_hess_[k](t);
+        for (int t = 0; t < D2::kHess; ++t) block[t] += l * lat_hess_[k](t);
       }
+      const int* idx = &hess_stage_[k * D2::kHess];
+      for (int t = 0; t < D2::kHess; ++t) v[idx[t]] += block[t];
     }
     for (int k = 1; k <= N_; ++k)
       for (int o = 0; o < n_obs_; ++o) {

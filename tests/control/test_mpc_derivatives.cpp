@@ -163,7 +163,7 @@ TEST_CASE("Dual2 matches closed-form first and second derivatives", "[unit][cont
   CHECK(f.Hessian(1, 1) == Approx(fbb).epsilon(kRoundingTolerance));
 }
 
-TEST_CASE("the Magic Formula in one chain-rule step equals its elementary steps on Dual2", "[unit][control][derivatives]") {
+TEST_CASE("the Magic Formula and Atan in one chain-rule step equal their elementary steps on Dual2", "[unit][control][derivatives]") {
   // The closed-form F, F', F'' of MagicFormulaWithDerivatives, applied by Dual2 in one step,
   // against the formula evaluated operation by operation on Dual2 (the path double and
   // AutoDiff take), for two variables entering the slip angle nonlinearly, before, at and
@@ -183,6 +183,11 @@ TEST_CASE("the Magic Formula in one chain-rule step equals its elementary steps 
     for (int t = 0; t < D::kHess; ++t) CHECK(fast.h[t] == Approx(slow.h[t]).epsilon(kRoundingTolerance).margin(1e-5));
     // The value is the double path's, bit for bit up to rounding.
     CHECK(fast.v == Approx(LateralTyreForce(TyreModel::kPacejka, alpha.v, load_N, tyre)).epsilon(kRoundingTolerance));
+    // Atan (the slip angles) takes the one-step path too: equal to atan2(., 1) step by step.
+    const D at = Atan(alpha), at2 = atan2(alpha, D(1.0));
+    CHECK(at.v == Approx(at2.v).epsilon(kRoundingTolerance).margin(1e-15));
+    for (int i = 0; i < 2; ++i) CHECK(at.g[i] == Approx(at2.g[i]).epsilon(kRoundingTolerance).margin(1e-15));
+    for (int t = 0; t < D::kHess; ++t) CHECK(at.h[t] == Approx(at2.h[t]).epsilon(kRoundingTolerance).margin(1e-15));
   }
 }
 

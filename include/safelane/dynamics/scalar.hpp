@@ -6,12 +6,6 @@
 
 namespace safelane {
 
-template <typename T>
-T Atan(const T& x) {
-  using std::atan2;
-  return atan2(x, T(1.0));
-}
-
 /// The value of a scalar, whatever its type (double or an AutoDiff scalar).
 inline double ValueOf(double x) { return x; }
 template <typename T>
@@ -26,6 +20,18 @@ template <typename T>
 struct UnivariateChain {
   static constexpr bool kAvailable = false;
 };
+
+template <typename T>
+T Atan(const T& x) {
+  using std::atan2;
+  if constexpr (UnivariateChain<T>::kAvailable) {
+    // One chain-rule step: d/dx atan x = 1 / (1 + x^2), d2/dx2 = -2 x / (1 + x^2)^2.
+    const double v = ValueOf(x), d = 1.0 / (1.0 + v * v);
+    return UnivariateChain<T>::Apply(x, std::atan2(v, 1.0), d, -2.0 * v * d * d);
+  } else {
+    return atan2(x, T(1.0));
+  }
+}
 
 /// C1 smoothstep on [0, 1]: 0 below 0, 1 above 1, 3s^2 - 2s^3 in between.
 template <typename T>
