@@ -379,7 +379,7 @@ void RequireStableDiscretisation(const Model& model, const MpcSettings& s) {
   const Rk4StabilityCheck c =
       StraightDrivingRk4Stability(model, MpcModelTraits<Model>::kSpeed, h, 0.0, kMaxSpeed_mps, kSpeedStep_mps);
   if (c.stable()) return;
-  int needed = s.rk4_substeps;
+  int needed = s.rk4_substeps + 1;  // the given count was just found unstable
   while (needed < 64 && !StraightDrivingRk4Stability(model, MpcModelTraits<Model>::kSpeed, s.step_s / needed, 0.0,
                                                     kMaxSpeed_mps, kSpeedStep_mps).stable())
     ++needed;
