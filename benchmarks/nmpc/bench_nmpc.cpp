@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   int runs = 1, steps = 100, cold_repeats = 50;
   std::string warm_mode = "default";
   double wall_limit = 0.0, ws_mu = 0.0, ws_push = 0.0;
+  int ws_max_iter = 0;
   bool trace = false, ipopt_defaults = false;
   IpoptSettings extra;
   for (int i = 1; i < argc; ++i) {
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
     else if (a == "--ipopt-defaults") ipopt_defaults = true;
     else if (a == "--ws-mu") ws_mu = std::atof(next().c_str());
     else if (a == "--ws-push") ws_push = std::atof(next().c_str());
+    else if (a == "--ws-max-iter") ws_max_iter = std::atoi(next().c_str());
     else if (a == "--ipopt") {
       const std::string spec = next();
       const auto eq = spec.find('=');
@@ -78,6 +80,7 @@ int main(int argc, char** argv) {
         if (wall_limit > 0.0) ip.max_wall_time_s = wall_limit;
         if (ws_mu > 0.0) ip.warm_start_mu_init = ws_mu;
         if (ws_push > 0.0) ip.warm_start_bound_push = ip.warm_start_bound_frac = ip.warm_start_mult_bound_push = ws_push;
+        if (ws_max_iter > 0) ip.warm_start_max_iter = ws_max_iter;
         if (ipopt_defaults) ip.UseIpoptDefaults();
         for (const auto& o : extra.integer_options) ip.integer_options.push_back(o);
         for (const auto& o : extra.numeric_options) ip.numeric_options.push_back(o);

@@ -232,6 +232,62 @@ TEST_CASE("Whole networks: loss gradients match central differences", "[unit][pr
   }
 }
 
+// The inference path (nn::Lstm::Infer: input products hoisted out of the recurrence, the
+// decoder's constant input multiplied once) must give what the training forward pass gives.
+// Only the summation order differs: in double the two agree to ~1e-15 relatively, so 1e-12
+// rejects any wrong term (a missing gate or a shifted step changes the outputs by O(0.1)).
+constexpr double kInferenceTolerance = 1e-12;
+
+TEST_CASE("The inference path equals the training forward pass", "[unit][prediction]") {
+  std::mt19937_64 rng(kSeed + 5);
+  SECTION("LSTM layer over a sequence and over a constant input") {
+    nn::Lstm<double> lstm(4, 6, "probe");
+    Randomize(lstm.Parameters(), rng, 0.8);
+    const int T = 5, B = 3;
+    std::vector<M> xs;
+    for (int t = 0; t < T; ++t) xs.push_back(Random(4, B, rng));
+    nn::Lstm<double>::Cache k;
+    lstm.Forward(xs, M(), M(), k);
+    const M hs = lstm.Infer(StackSteps(xs), T, false);
+    REQUIRE(hs.rows() == 6);
+    REQUIRE(hs.cols() == T * B);
+    for (int t = 0; t < T; ++t) CHECK((hs.middleCols(t * B, B) - k.h[t + 1]).cwiseAbs().maxCoeff() <= kInferenceTolerance);
+    const std::vector<M> same(T, xs[0]);
+    lstm.Forward(same, M(), M(), k);
+    const M hc = lstm.Infer(xs[0], T, true);
+    for (int t = 0; t < T; ++t) CHECK((hc.middleCols(t * B, B) - k.h[t + 1]).cwiseAbs().maxCoeff() <= kInferenceTolerance);
+    CHECK_THROWS_AS(lstm.Infer(Random(3, B, rng), T, true), std::invalid_argument);
+    CHECK_THROWS_AS(lstm.Infer(Random(4, 7, rng), T, false), std::invalid_argument);
+  }
+  SECTION("encoder-decoder with and without the intention condition") {
+    for (int condition : {0, 3}) {
+      EncoderDecoder<double> net(4, 5, 6, condition, 7);
+      net.Initialize(rng);
+      Randomize(net.Parameters(), rng, 0.8);
+      const Batch<double> b = RandomBatch(rng, 4, 6, 7, 5, condition);
+      EncoderDecoder<double>::Cache k;
+      const M y_train = net.Forward(b, k);
+      const M y_infer = net.Predict(b);
+      REQUIRE(y_infer.rows() == y_train.rows());
+      REQUIRE(y_infer.cols() == y_train.cols());
+      CHECK((y_infer - y_train).cwiseAbs().maxCoeff() <= kInferenceTolerance);
+      CHECK(y_train.cwiseAbs().maxCoeff() > 0.01);  // a non-trivial output
+    }
+  }
+  SECTION("intention classifier: its probabilities give the training loss") {
+    IntentionClassifier<double> net(4, 5);
+    net.Initialize(rng);
+    Randomize(net.Parameters(), rng, 0.8);
+    const Batch<double> b = RandomBatch(rng, 4, 6, 3, 9, 0);
+    const M p = net.Predict(b);
+    double wsum = 0.0, loss = 0.0;
+    for (int j = 0; j < 9; ++j) wsum += b.class_weights[b.labels[j]];
+    for (int j = 0; j < 9; ++j) loss -= b.class_weights[b.labels[j]] / wsum * std::log(p(b.labels[j], j));
+    IntentionClassifier<double> copy = net;
+    CHECK(std::abs(copy.LossAndGradient(b) - loss) <= kInferenceTolerance * std::abs(loss));
+  }
+}
+
 TEST_CASE("Gradient clipping scales to the requested norm", "[unit][prediction]") {
   nn::Parameter<double> a, b;
   a.Resize(1, 1);

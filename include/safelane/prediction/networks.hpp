@@ -30,6 +30,19 @@ struct Batch {
   Eigen::Index size() const { return history.empty() ? 0 : history[0].cols(); }
 };
 
+/// The steps of a sequence side by side (step t in columns t B .. t B + B - 1), as nn::Lstm::Infer takes them.
+template <typename T>
+nn::Matrix<T> StackSteps(const std::vector<nn::Matrix<T>>& steps) {
+  if (steps.empty()) throw std::invalid_argument("empty input sequence");
+  const Eigen::Index rows = steps[0].rows(), B = steps[0].cols();
+  nn::Matrix<T> x(rows, static_cast<Eigen::Index>(steps.size()) * B);
+  for (std::size_t t = 0; t < steps.size(); ++t) {
+    if (steps[t].rows() != rows || steps[t].cols() != B) throw std::invalid_argument("input steps of different shapes");
+    x.middleCols(static_cast<Eigen::Index>(t) * B, B) = steps[t];
+  }
+  return x;
+}
+
 /// Mean squared error over all entries, and its gradient.
 template <typename T>
 double MeanSquaredError(const nn::Matrix<T>& y, const nn::Matrix<T>& target, nn::Matrix<T>* dy) {
@@ -124,9 +137,23 @@ class EncoderDecoder {
     for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = k.out.y.middleCols(t * B, B);
     return y;
   }
+  /// The same as Forward, through the layers' inference path (nn::Lstm::Infer): the encoder's
+  /// input products of all steps in one, the decoder's constant input multiplied once.
   nn::Matrix<T> Predict(const Batch<T>& b) const {
-    Cache k;
-    return Forward(b, k);
+    const Eigen::Index B = b.size();
+    const int He = encoder_.hidden_size(), steps = static_cast<int>(b.history.size());
+    const nn::Matrix<T> enc = encoder_.Infer(StackSteps(b.history), steps, false);
+    nn::Matrix<T> ctx(He + condition_, B);
+    ctx.topRows(He) = enc.rightCols(B);
+    if (condition_ > 0) {
+      if (b.condition.rows() != condition_ || b.condition.cols() != B) throw std::invalid_argument("decoder condition has the wrong shape");
+      ctx.bottomRows(condition_) = b.condition;
+    }
+    nn::Matrix<T> z;
+    out_.Forward(decoder_.Infer(ctx, future_, true), z);
+    nn::Matrix<T> y(2 * future_, B);
+    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = z.middleCols(t * B, B);
+    return y;
   }
   /// Back-propagates dL/dy (2 future x B); returns dL/dcondition when requested.
   void Backward(const Cache& k, const nn::Matrix<T>& dy, nn::Matrix<T>* dcondition = nullptr) {
@@ -180,10 +207,9 @@ class IntentionClassifier {
   }
   /// Class probabilities, 3 x B (rows keep, left, right).
   nn::Matrix<T> Predict(const Batch<T>& b) const {
-    typename nn::Lstm<T>::Cache k;
-    lstm_.Forward(b.history, nn::Matrix<T>(), nn::Matrix<T>(), k);
+    const nn::Matrix<T> hs = lstm_.Infer(StackSteps(b.history), static_cast<int>(b.history.size()), false);
     nn::Matrix<T> z;
-    out_.Forward(k.h.back(), z);
+    out_.Forward(hs.rightCols(b.size()), z);
     return nn::SoftmaxColumns(z);
   }
   /// Class-weighted cross-entropy: sum_j w_{l_j} (-log p_{l_j}) / sum_j w_{l_j}.

@@ -228,6 +228,39 @@ class Lstm {
     }
   }
 
+  /// Inference: the same equations as Forward without what back-propagation keeps. The input
+  /// part of the gate product, W_x x_t + b, is computed for all steps in one product before the
+  /// recurrence (W = [W_h  W_x]), or once when the input is the same at every step (the
+  /// decoder's); each step then multiplies only the recurrent part W_h h_{t-1} (h_0 = c_0 = 0).
+  /// `x`: the inputs of all steps side by side, I x (steps B) (step t in columns t B ..), or
+  /// I x B when `constant_input`. Returns h_1 .. h_steps side by side, H x (steps B).
+  Matrix<T> Infer(const Matrix<T>& x, int steps, bool constant_input) const {
+    if (steps < 1) throw std::invalid_argument("LSTM: empty input sequence");
+    if (x.rows() != in_ || (!constant_input && x.cols() % steps != 0))
+      throw std::invalid_argument("LSTM: input has the wrong shape");
+    const int H = hidden_;
+    const Eigen::Index B = constant_input ? x.cols() : x.cols() / steps;
+    Matrix<T> zx;
+    zx.noalias() = W_.value.rightCols(in_) * x;
+    zx.colwise() += b_.value.col(0);
+    Matrix<T> hs(H, steps * B), c = Matrix<T>::Zero(H, B), g(4 * H, B);
+    for (int t = 0; t < steps; ++t) {
+      const auto zx_t = zx.middleCols(constant_input ? 0 : t * B, B);
+      if (t == 0) {
+        g = zx_t;
+      } else {
+        g.noalias() = W_.value.leftCols(H) * hs.middleCols((t - 1) * B, B);
+        g += zx_t;
+      }
+      g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
+      g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
+      g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+      c = (g.topRows(H).array() * c.array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
+      hs.middleCols(t * B, B) = (g.bottomRows(H).array() * c.array().tanh()).matrix();
+    }
+    return hs;
+  }
+
   /// Back-propagation through time. dh[t] (t = 0..T-1) is dL/dh_{t+1} from outside the layer
   /// (an empty vector or empty matrices mean zero); dc_last is dL/dc_T from outside (empty = 0).
   /// Accumulates dL/dW and dL/db; writes dL/dx_t, dL/dh_0, dL/dc_0 where the pointers are set.
