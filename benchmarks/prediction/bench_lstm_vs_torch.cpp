@@ -115,6 +115,7 @@ int main(int argc, char** argv) {
 
   std::printf("safelane (Eigen %s, float, 1 thread): encoder %d, decoder %d, history %d, future %d\n",
               GetBuildInfo().eigen_version.c_str(), arch.encoder_hidden, arch.decoder_hidden, H, N);
+  std::printf("  LSTM inference kernel: %s\n", nn::simd::InferenceKernelDescription().c_str());
   std::printf("  training step, batch %d        %8.3f ms\n", batch, train_ms);
   std::printf("  inference, batch 8              %8.3f ms\n", infer_ms);
   std::printf("  PredictAll, 8 vehicles, 50 times %7.3f ms  (%s weights; target <= 0.5 ms)\n", predict8_ms,
@@ -123,6 +124,7 @@ int main(int argc, char** argv) {
   nlohmann::json out = {{"benchmark", "lstm_vs_torch"}, {"batch", batch}, {"encoder_hidden", arch.encoder_hidden},
                         {"decoder_hidden", arch.decoder_hidden}, {"safelane_train_step_ms", train_ms},
                         {"safelane_infer8_ms", infer_ms}, {"safelane_predict_all_8_ms", predict8_ms},
+                        {"inference_kernel", nn::simd::InferenceKernelDescription()},
                         {"commit", GetBuildInfo().commit}, {"machine", MachineDescription()}};
   const std::string cmd = std::string("OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 ") + SAFELANE_TORCH_SCRIPT + " " +
                           std::to_string(F) + " " + std::to_string(arch.encoder_hidden) + " " + std::to_string(arch.decoder_hidden) +

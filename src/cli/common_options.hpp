@@ -17,6 +17,7 @@
 
 #include "safelane/core/error.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/prediction/nn.hpp"
 #include "safelane/sim/config.hpp"
 
 namespace safelane::cli {
@@ -95,12 +96,13 @@ inline std::string HelpFooter(const std::string& examples) {
 inline bool ShowProgress(bool quiet) { return !quiet && ::isatty(STDERR_FILENO); }
 
 /// The provenance block of a result file: commit, versions of the toolkit and its solvers,
-/// compiler, machine.
+/// compiler, the build of the LSTM inference in use (nn.hpp), machine.
 inline nlohmann::json ProvenanceJson() {
   const BuildInfo& b = GetBuildInfo();
   return {{"version", b.version},        {"commit", b.commit},          {"compiler", b.compiler},
           {"ipopt", b.ipopt_version},    {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
-          {"eigen", b.eigen_version},    {"machine", MachineDescription()}};
+          {"eigen", b.eigen_version},    {"prediction_kernel", nn::simd::InferenceKernelDescription()},
+          {"machine", MachineDescription()}};
 }
 
 }  // namespace safelane::cli

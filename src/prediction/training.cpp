@@ -14,6 +14,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/prediction/nn.hpp"
 
 namespace safelane {
 
@@ -382,7 +383,7 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
       {"history", history},
       {"wall_time_s", elapsed()},
       {"provenance", {{"version", bi.version}, {"commit", bi.commit}, {"compiler", bi.compiler}, {"eigen", bi.eigen_version},
-                      {"machine", MachineDescription()}}}};
+                      {"prediction_kernel", nn::simd::InferenceKernelDescription()}, {"machine", MachineDescription()}}}};
   model.training_json = training.dump();
   json metrics = {{"validation", {{"rmse_m", v.rmse_m}, {"rmse_5s_m", v.rmse_5s_m}}}};
   if (intention) {

@@ -2,6 +2,7 @@
 // a deliberately wrong gradient that the check must reject, and a task that needs memory
 // (impulse -> step) that the LSTM learns and a feed-forward network cannot.
 #include <catch2/catch.hpp>
+#include <cstdlib>
 #include <random>
 
 #include "safelane/prediction/networks.hpp"
@@ -285,6 +286,34 @@ TEST_CASE("The inference path equals the training forward pass", "[unit][predict
     for (int j = 0; j < 9; ++j) loss -= b.class_weights[b.labels[j]] / wsum * std::log(p(b.labels[j], j));
     IntentionClassifier<double> copy = net;
     CHECK(std::abs(copy.LossAndGradient(b) - loss) <= kInferenceTolerance * std::abs(loss));
+  }
+}
+
+// The float inference runs the AVX2/FMA module where the CPU has it. FMA and the wider
+// blocking change only the rounding: the gates' inputs are O(1) sums of ~60 products, so the
+// two builds agree to a few float ulps (~1e-6); 1e-4 still rejects a wrong gate or step (O(0.1)).
+constexpr double kSimdFloatTolerance = 1e-4;
+
+TEST_CASE("Float LSTM inference: the dispatched build equals the portable one", "[unit][prediction]") {
+  INFO("kernel: " << nn::simd::InferenceKernelDescription());
+  CHECK_FALSE(nn::simd::InferenceKernelDescription().empty());
+#if defined(SAFELANE_TEST_EXPECT_SIMD_MODULE) && defined(__x86_64__)
+  const char* env = std::getenv("SAFELANE_SIMD");
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && !(env && std::string(env) == "generic"))
+    CHECK(nn::simd::LstmInferFloatKernel() != nullptr);  // a broken module lookup fails here
+#endif
+  std::mt19937_64 rng(kSeed + 6);
+  nn::Lstm<float> lstm(9, 48, "probe");
+  lstm.Initialize(rng);
+  for (bool constant : {false, true}) {
+    const int T = 16, B = 8;
+    const Matrix<float> x = Random(9, constant ? B : T * B, rng).cast<float>();
+    std::vector<Matrix<float>> xs;
+    for (int t = 0; t < T; ++t) xs.push_back(x.middleCols(constant ? 0 : t * B, B));
+    nn::Lstm<float>::Cache k;
+    lstm.Forward(xs, Matrix<float>(), Matrix<float>(), k);  // the portable training pass
+    const Matrix<float> hs = lstm.Infer(x, T, constant);
+    for (int t = 0; t < T; ++t) CHECK((hs.middleCols(t * B, B) - k.h[t + 1]).cwiseAbs().maxCoeff() <= kSimdFloatTolerance);
   }
 }
 

@@ -127,8 +127,7 @@ class EncoderDecoder {
       if (b.condition.rows() != condition_ || b.condition.cols() != B) throw std::invalid_argument("decoder condition has the wrong shape");
       ctx.bottomRows(condition_) = b.condition;
     }
-    const std::vector<nn::Matrix<T>> inputs(future_, ctx);
-    decoder_.Forward(inputs, none, none, k.dec);
+    decoder_.ForwardConstantInput(ctx, future_, k.dec);
     const int Hd = decoder_.hidden_size();
     nn::Matrix<T> hs(Hd, future_ * B);  // all decoder states side by side: one output product
     for (int t = 0; t < future_; ++t) hs.middleCols(t * B, B) = k.dec.h[t + 1];
@@ -165,8 +164,7 @@ class EncoderDecoder {
     for (int t = 0; t < future_; ++t) dh[t] = dhs.middleCols(t * B, B);
     std::vector<nn::Matrix<T>> dinputs;
     decoder_.Backward(k.dec, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
-    nn::Matrix<T> dctx = dinputs[0];
-    for (int t = 1; t < future_; ++t) dctx += dinputs[t];
+    const nn::Matrix<T>& dctx = dinputs[0];  // summed over the decoder's steps (constant input)
     const int He = encoder_.hidden_size();
     std::vector<nn::Matrix<T>> denc(k.enc.steps());
     denc.back() = dctx.topRows(He);

@@ -19,6 +19,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace safelane::nn {
@@ -165,6 +166,47 @@ class Dense {
   Parameter<T> W_, b_;
 };
 
+/// The LSTM recurrence for inference, equations (1)-(6) from h_0 = c_0 = 0, on W = [W_h  W_x]
+/// (4H x (H + I)) and b: the input part of the gate product, W_x x_t + b, for all steps in one
+/// product before the recurrence, or once when the input is the same at every step (the
+/// decoder's); each step then multiplies only the recurrent part W_h h_{t-1}. Shapes are
+/// checked by the caller (Lstm::Infer). Also compiled with AVX2/FMA (src/prediction/simd/).
+template <typename T, typename MW, typename MB, typename MX>
+Matrix<T> LstmInferSteps(const MW& W, const MB& b, const MX& x, int steps, bool constant_input) {
+  const Eigen::Index in = x.rows(), H = W.rows() / 4;
+  const Eigen::Index B = constant_input ? x.cols() : x.cols() / steps;
+  Matrix<T> zx;
+  zx.noalias() = W.rightCols(in) * x;
+  zx.colwise() += b.col(0);
+  Matrix<T> hs(H, steps * B), c = Matrix<T>::Zero(H, B), g(4 * H, B);
+  for (int t = 0; t < steps; ++t) {
+    const auto zx_t = zx.middleCols(constant_input ? 0 : t * B, B);
+    if (t == 0) {
+      g = zx_t;
+    } else {
+      g.noalias() = W.leftCols(H) * hs.middleCols((t - 1) * B, B);
+      g += zx_t;
+    }
+    g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
+    g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
+    g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+    c = (g.topRows(H).array() * c.array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
+    hs.middleCols(t * B, B) = (g.bottomRows(H).array() * c.array().tanh()).matrix();
+  }
+  return hs;
+}
+
+namespace simd {
+/// hs (H x steps B, column-major) = LstmInferSteps<float> of W (rows x cols), b (rows), x (I x x_cols).
+using LstmInferFloatFn = void (*)(const float* W, long rows, long cols, const float* b, const float* x, long x_cols,
+                                  int steps, int constant_input, float* hs);
+/// The AVX2/FMA build of LstmInferSteps<float> (a module loaded at first use when the CPU has
+/// AVX2 and FMA), or nullptr: then the portable build runs. The choice is made once per process.
+LstmInferFloatFn LstmInferFloatKernel();
+/// "avx2+fma (PATH)" or "portable (why)": for benchmark output and result provenance.
+const std::string& InferenceKernelDescription();
+}  // namespace simd
+
 /// The LSTM layer of equations (1)-(6) above, run over a sequence of mini-batch inputs.
 template <typename T>
 class Lstm {
@@ -173,6 +215,8 @@ class Lstm {
   /// the step quantities, index 0 of h and c is the initial state.
   struct Cache {
     Matrix<T> hx;                  ///< [h_{t-1}; x_t] of every step side by side: (H+I) x (T B), step t in columns t B .. t B + B - 1
+                                   ///< (ForwardConstantInput: h_{t-1} only, H x (T B))
+    Matrix<T> x_constant;          ///< ForwardConstantInput: the input of every step, I x B; else empty
     std::vector<Matrix<T>> gates;  ///< activated [f; i; a; o], 4H x B
     std::vector<Matrix<T>> c;      ///< c_0 .. c_T
     std::vector<Matrix<T>> tanh_c; ///< tanh(c_t), t = 1..T (index t-1)
@@ -218,52 +262,64 @@ class Lstm {
       Matrix<T>& g = k.gates[t];
       g.noalias() = W_.value * hx;  // one product for all four gates
       g.colwise() += b_.value.col(0);
-      // rows [f; i; a; o]: sigmoid on f, i and o, tanh on the candidate a
-      g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
-      g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
-      g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
-      k.c[t + 1] = (g.topRows(H).array() * k.c[t].array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
-      k.tanh_c[t] = k.c[t + 1].array().tanh().matrix();
-      k.h[t + 1] = (g.bottomRows(H).array() * k.tanh_c[t].array()).matrix();
+      ActivateGatesAndStep(g, k, t);
     }
+    k.x_constant.resize(0, 0);
   }
 
-  /// Inference: the same equations as Forward without what back-propagation keeps. The input
-  /// part of the gate product, W_x x_t + b, is computed for all steps in one product before the
-  /// recurrence (W = [W_h  W_x]), or once when the input is the same at every step (the
-  /// decoder's); each step then multiplies only the recurrent part W_h h_{t-1} (h_0 = c_0 = 0).
-  /// `x`: the inputs of all steps side by side, I x (steps B) (step t in columns t B ..), or
-  /// I x B when `constant_input`. Returns h_1 .. h_steps side by side, H x (steps B).
+  /// Inference: the same equations as Forward without what back-propagation keeps (see
+  /// LstmInferSteps below). `x`: the inputs of all steps side by side, I x (steps B) (step t in
+  /// columns t B ..), or I x B when `constant_input`. Returns h_1 .. h_steps side by side,
+  /// H x (steps B). In float it runs the AVX2/FMA build of the same code where the CPU has it
+  /// (simd::LstmInferFloatKernel; SAFELANE_SIMD=generic keeps the portable build).
   Matrix<T> Infer(const Matrix<T>& x, int steps, bool constant_input) const {
     if (steps < 1) throw std::invalid_argument("LSTM: empty input sequence");
     if (x.rows() != in_ || (!constant_input && x.cols() % steps != 0))
       throw std::invalid_argument("LSTM: input has the wrong shape");
+    if constexpr (std::is_same_v<T, float>) {
+      if (const simd::LstmInferFloatFn kernel = simd::LstmInferFloatKernel()) {
+        const Eigen::Index B = constant_input ? x.cols() : x.cols() / steps;
+        Matrix<T> hs(hidden_, steps * B);
+        kernel(W_.value.data(), W_.value.rows(), W_.value.cols(), b_.value.data(), x.data(), x.cols(), steps,
+               constant_input ? 1 : 0, hs.data());
+        return hs;
+      }
+    }
+    return LstmInferSteps<T>(W_.value, b_.value, x, steps, constant_input);
+  }
+
+  /// Forward with the same input x (I x B) at every one of `steps` steps from h_0 = c_0 = 0 (the
+  /// decoder's): W_x x + b is computed once instead of per step, and Backward then sums the
+  /// input's gradient over the steps before one product. The same equations as Forward.
+  void ForwardConstantInput(const Matrix<T>& x, int steps, Cache& k) const {
+    if (steps < 1) throw std::invalid_argument("LSTM: empty input sequence");
+    if (x.rows() != in_) throw std::invalid_argument("LSTM: input has the wrong shape");
+    const Eigen::Index B = x.cols();
     const int H = hidden_;
-    const Eigen::Index B = constant_input ? x.cols() : x.cols() / steps;
     Matrix<T> zx;
     zx.noalias() = W_.value.rightCols(in_) * x;
     zx.colwise() += b_.value.col(0);
-    Matrix<T> hs(H, steps * B), c = Matrix<T>::Zero(H, B), g(4 * H, B);
+    k.x_constant = x;
+    k.hx.resize(H, steps * B);
+    k.gates.resize(steps);
+    k.tanh_c.resize(steps);
+    k.c.resize(steps + 1);
+    k.h.resize(steps + 1);
+    k.h[0] = Matrix<T>::Zero(H, B);
+    k.c[0] = Matrix<T>::Zero(H, B);
     for (int t = 0; t < steps; ++t) {
-      const auto zx_t = zx.middleCols(constant_input ? 0 : t * B, B);
-      if (t == 0) {
-        g = zx_t;
-      } else {
-        g.noalias() = W_.value.leftCols(H) * hs.middleCols((t - 1) * B, B);
-        g += zx_t;
-      }
-      g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
-      g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
-      g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
-      c = (g.topRows(H).array() * c.array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
-      hs.middleCols(t * B, B) = (g.bottomRows(H).array() * c.array().tanh()).matrix();
+      k.hx.middleCols(t * B, B) = k.h[t];
+      Matrix<T>& g = k.gates[t];
+      g.noalias() = W_.value.leftCols(H) * k.h[t];
+      g += zx;
+      ActivateGatesAndStep(g, k, t);
     }
-    return hs;
   }
 
   /// Back-propagation through time. dh[t] (t = 0..T-1) is dL/dh_{t+1} from outside the layer
   /// (an empty vector or empty matrices mean zero); dc_last is dL/dc_T from outside (empty = 0).
-  /// Accumulates dL/dW and dL/db; writes dL/dx_t, dL/dh_0, dL/dc_0 where the pointers are set.
+  /// Accumulates dL/dW and dL/db; writes dL/dx_t, dL/dh_0, dL/dc_0 where the pointers are set
+  /// (after ForwardConstantInput, dxs holds one matrix: dL/dx of the shared input).
   void Backward(const Cache& k, const std::vector<Matrix<T>>& dh, const Matrix<T>& dc_last,
                 std::vector<Matrix<T>>* dxs, Matrix<T>* dh0, Matrix<T>* dc0) {
     const int steps = k.steps();
@@ -271,8 +327,9 @@ class Lstm {
     const Eigen::Index B = k.h[0].cols();
     Matrix<T> dh_next = Matrix<T>::Zero(H, B);
     Matrix<T> dc_next = dc_last.size() ? dc_last : Matrix<T>::Zero(H, B);
+    const bool constant = k.x_constant.size() > 0;  // from ForwardConstantInput
     Matrix<T> dz_all(4 * H, steps * B), dhx(H + in_, B), dc(H, B);
-    if (dxs) dxs->resize(steps);
+    if (dxs) dxs->resize(constant ? 1 : steps);
     for (int t = steps - 1; t >= 0; --t) {
       if (t < static_cast<int>(dh.size()) && dh[t].size()) dh_next += dh[t];
       const Matrix<T>& g = k.gates[t];
@@ -287,20 +344,46 @@ class Lstm {
       dz.middleRows(H, H) = (dc.array() * a * i * (T(1) - i)).matrix();                  // input gate
       dz.middleRows(2 * H, H) = (dc.array() * i * (T(1) - a.square())).matrix();         // candidate
       dz.bottomRows(H) = (dh_next.array() * tc * o * (T(1) - o)).matrix();               // output gate
-      dhx.noalias() = W_.value.transpose() * dz;
-      dh_next = dhx.topRows(H);
+      if (constant || !dxs) {  // the input's gradient per step is not needed
+        dh_next.noalias() = W_.value.leftCols(H).transpose() * dz;
+      } else {
+        dhx.noalias() = W_.value.transpose() * dz;
+        dh_next = dhx.topRows(H);
+        if (dxs) (*dxs)[t] = dhx.bottomRows(in_);
+      }
       dc_next = (dc.array() * f).matrix();
-      if (dxs) (*dxs)[t] = dhx.bottomRows(in_);
     }
-    // Weight gradients of all steps in one product: dW += sum_t dz_t [h_{t-1}; x_t]^T.
-    W_.grad.noalias() += dz_all * k.hx.transpose();
-    b_.grad += dz_all.rowwise().sum();
+    if (constant) {
+      // The input is the same at every step: dW_x += (sum_t dz_t) x^T and dL/dx = W_x^T sum_t dz_t.
+      Matrix<T> dz_sum = dz_all.leftCols(B);
+      for (int t = 1; t < steps; ++t) dz_sum += dz_all.middleCols(t * B, B);
+      W_.grad.leftCols(H).noalias() += dz_all * k.hx.transpose();
+      W_.grad.rightCols(in_).noalias() += dz_sum * k.x_constant.transpose();
+      b_.grad += dz_sum.rowwise().sum();
+      if (dxs) (*dxs)[0].noalias() = W_.value.rightCols(in_).transpose() * dz_sum;
+    } else {
+      // Weight gradients of all steps in one product: dW += sum_t dz_t [h_{t-1}; x_t]^T.
+      W_.grad.noalias() += dz_all * k.hx.transpose();
+      b_.grad += dz_all.rowwise().sum();
+    }
     if (dh0) *dh0 = dh_next;
     if (dc0) *dc0 = dc_next;
   }
   ParameterList<T> Parameters() { return {&W_, &b_}; }
 
  private:
+  /// g = the gate pre-activations of step t: activates rows [f; i; a; o] (sigmoid on f, i and
+  /// o, tanh on the candidate a) and writes c_{t+1}, tanh(c_{t+1}) and h_{t+1}, eq. (1)-(6).
+  void ActivateGatesAndStep(Matrix<T>& g, Cache& k, int t) const {
+    const int H = hidden_;
+    g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
+    g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
+    g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+    k.c[t + 1] = (g.topRows(H).array() * k.c[t].array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
+    k.tanh_c[t] = k.c[t + 1].array().tanh().matrix();
+    k.h[t + 1] = (g.bottomRows(H).array() * k.tanh_c[t].array()).matrix();
+  }
+
   int in_ = 0, hidden_ = 0;
   Parameter<T> W_, b_;
 };
