@@ -127,6 +127,7 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
   sub->add_option("--nio-delays", o->train.architecture.nio_delays, "NIO tapped delay line length")->capture_default_str();
   sub->add_option("--nio-hidden", o->train.architecture.nio_hidden, "NIO hidden tanh units")->capture_default_str();
   sub->add_option("--class-weight-power", o->train.class_weight_power, "Intention class weights (N/(3 N_c))^p")->capture_default_str();
+  sub->add_flag("--mirror", o->train.mirror_augmentation, "Also train on the mirror image (y -> -y, left <-> right) of every training window");
   sub->add_option("--intention-horizon", o->intention_horizon_s, "Label left/right when the crossing is at most this far ahead [s]")->capture_default_str();
   sub->add_flag("--no-test", o->no_test, "Do not evaluate on the test split after training");
   AddVerbosityFlags(sub, o->quiet);

@@ -60,6 +60,27 @@ WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& win
   return t;
 }
 
+void AppendMirrorImages(WindowTensors& t, int F) {
+  static_assert(kFeatureCount == 9, "AppendMirrorImages: review which features change sign");
+  constexpr int kDy = 1, kLaneOffset = 4;  // FeatureNames(): dy_m, lane_offset_m
+  if (F != kFeatureCount) throw std::invalid_argument("AppendMirrorImages: unexpected feature count");
+  const Eigen::Index n = t.history.cols(), H = t.history.rows() / F;
+  t.history.conservativeResize(Eigen::NoChange, 2 * n);
+  t.residual.conservativeResize(Eigen::NoChange, 2 * n);
+  t.history.rightCols(n) = t.history.leftCols(n);
+  t.residual.rightCols(n) = t.residual.leftCols(n);
+  for (Eigen::Index k = 0; k < H; ++k) {
+    t.history.row(k * F + kDy).tail(n) *= -1.0f;
+    t.history.row(k * F + kLaneOffset).tail(n) *= -1.0f;
+  }
+  for (Eigen::Index r = 1; r < t.residual.rows(); r += 2) t.residual.row(r).tail(n) *= -1.0f;
+  t.labels.resize(2 * n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto m = static_cast<Manoeuvre>(t.labels[j]);
+    t.labels[n + j] = static_cast<int>(m == Manoeuvre::kLeft ? Manoeuvre::kRight : m == Manoeuvre::kRight ? Manoeuvre::kLeft : m);
+  }
+}
+
 Normalisation ComputeNormalisation(const WindowTensors& t, int F) {
   Normalisation n;
   n.input_mean.assign(F, 0.0);
@@ -199,7 +220,8 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
     train_w.swap(sub);
   }
   if (train_w.empty() || val_w.empty()) throw InputError(data.source, 0, "no training or no validation windows");
-  const WindowTensors train = MakeWindowTensors(data, train_w, H, N);
+  WindowTensors train = MakeWindowTensors(data, train_w, H, N);
+  if (o.mirror_augmentation) AppendMirrorImages(train, F);
   const WindowTensors val = MakeWindowTensors(data, val_w, H, N);
 
   PredictionModel model(o.kind, arch);
@@ -250,7 +272,7 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
     }
   }
 
-  const long n_train = static_cast<long>(train_w.size());
+  const long n_train = static_cast<long>(train.history.cols());  // windows, twice with the mirror images
   const long batches = (n_train + o.batch_size - 1) / o.batch_size;
   std::vector<int> order(n_train);
   bool stopped_early = false;
@@ -375,6 +397,7 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
       {"settings", {{"batch_size", o.batch_size}, {"max_epochs", o.max_epochs}, {"patience", o.patience},
                     {"learning_rate", o.adam.learning_rate}, {"learning_rate_decay", o.learning_rate_decay},
                     {"clip_norm", o.clip_norm}, {"train_stride", o.train_stride}, {"class_weights", class_weights},
+                    {"mirror_augmentation", o.mirror_augmentation},
                     {"optimizer", "adam"}, {"loss", intention ? "mse(residual) + weighted cross-entropy" : "mse(residual)"}}},
       {"seed", o.seed},
       {"epochs_run", epochs_run},

@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <set>
+#include <stdexcept>
+#include <string>
 
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/training.hpp"
@@ -191,4 +193,33 @@ TEST_CASE("Normalisation round trip", "[unit][prediction]") {
   CHECK(sq / cnt == Approx(1.0).epsilon(1e-3));
   // constant velocity on a straight track: the residual target is zero
   CHECK(t.residual.cwiseAbs().maxCoeff() < 1e-3);
+}
+
+TEST_CASE("Mirror augmentation negates the lateral features and swaps left and right", "[unit][prediction]") {
+  WindowTensors t;
+  const int H = 3, N = 2, n = 3;
+  t.history.resize(H * kFeatureCount, n);
+  for (Eigen::Index i = 0; i < t.history.size(); ++i) t.history.data()[i] = 0.25f * static_cast<float>(i + 1);
+  t.residual.resize(2 * N, n);
+  for (Eigen::Index i = 0; i < t.residual.size(); ++i) t.residual.data()[i] = 0.5f * static_cast<float>(i + 1);
+  t.labels = {static_cast<int>(Manoeuvre::kKeep), static_cast<int>(Manoeuvre::kLeft), static_cast<int>(Manoeuvre::kRight)};
+  const WindowTensors original = t;
+  AppendMirrorImages(t, kFeatureCount);
+  REQUIRE(t.history.cols() == 2 * n);
+  REQUIRE(t.residual.cols() == 2 * n);
+  REQUIRE(t.labels.size() == 2u * n);
+  CHECK(t.history.leftCols(n) == original.history);  // the originals are kept as they were
+  CHECK(t.residual.leftCols(n) == original.residual);
+  const std::set<std::string> lateral = {"dy_m", "lane_offset_m"};
+  for (int k = 0; k < H; ++k)
+    for (int f = 0; f < kFeatureCount; ++f) {
+      const float sign = lateral.count(FeatureNames()[f]) ? -1.0f : 1.0f;
+      for (int j = 0; j < n; ++j) CHECK(t.history(k * kFeatureCount + f, n + j) == sign * original.history(k * kFeatureCount + f, j));
+    }
+  for (int r = 0; r < 2 * N; ++r)
+    for (int j = 0; j < n; ++j) CHECK(t.residual(r, n + j) == (r % 2 ? -1.0f : 1.0f) * original.residual(r, j));  // (x, y) pairs
+  CHECK(t.labels[n + 0] == static_cast<int>(Manoeuvre::kKeep));
+  CHECK(t.labels[n + 1] == static_cast<int>(Manoeuvre::kRight));
+  CHECK(t.labels[n + 2] == static_cast<int>(Manoeuvre::kLeft));
+  CHECK_THROWS_AS(AppendMirrorImages(t, kFeatureCount - 1), std::invalid_argument);
 }

@@ -20,6 +20,12 @@ struct WindowTensors {
 };
 WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& windows, int history_steps, int future_steps);
 
+/// Mirror augmentation: appends to `t` the mirror image (y -> -y) of every column: dy, the lane
+/// offset and the residuals' y negated, left and right swapped; the other features (speed,
+/// acceleration, the leader's) are unchanged by the mirror. Doubles the rarer direction of
+/// lane change with its physical counterpart. Feature layout of HistoryFeatures.
+void AppendMirrorImages(WindowTensors& t, int features);
+
 /// Per-feature mean and standard deviation (std floored at 1e-3 for constant features) and the
 /// RMS of the residuals.
 Normalisation ComputeNormalisation(const WindowTensors& train, int features);
@@ -37,6 +43,7 @@ struct TrainOptions {
   double learning_rate_decay = 0.9; ///< learning rate multiplied by this after each epoch
   int train_stride = 1;             ///< use every n-th training window (they overlap heavily)
   double class_weight_power = 0.5;  ///< classifier class weight (N / (3 N_c))^power: 0 = none, 1 = balanced
+  bool mirror_augmentation = false; ///< also train on the mirror image of every training window (AppendMirrorImages)
   std::uint64_t seed = 1;
   double max_minutes = 0.0;         ///< 0 = no limit; else stop after the epoch that passes it
   std::string checkpoint_path;      ///< empty = no checkpoints
