@@ -52,16 +52,13 @@ MpcSettings ClosedLoopMpcSettings() {
   // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
   // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
   s.ipopt.tol = 1e-4;
-  // Warm starts from a converged plan need no push off the bounds: Ipopt's default pushes of
-  // 1e-6 moved every soft-constraint slack to 1e-6 (dual infeasibility 2 rho_2 1e-6 = 2e-3
-  // scaled 2e-4) and every multiplier to 1e-6 (complementarity up to 1e-6 times a constraint's
-  // distance of hundreds of metres), both above tol, so that even an unchanged situation cost
-  // one Ipopt iteration (4 ms: a symbolic analysis and factorisations). With 1e-9 such steps
-  // end at iteration 0. Base scenarios, all four variants: 3273 iterations in all instead of
-  // 4556; the base lane change of LSTM-MPC 53 instead of 219 (docs/closed-loop.md).
-  s.ipopt.warm_start_bound_push = 1e-9;
-  s.ipopt.warm_start_bound_frac = 1e-9;
-  s.ipopt.warm_start_mult_bound_push = 1e-9;
+  // Ipopt's warm-start pushes off the bounds (1e-6) are kept although they cost an unchanged
+  // situation one Ipopt iteration (4 ms; the pushed slacks and multipliers alone put the start
+  // above tol). Pushes of 1e-9 end such steps at iteration 0 (base scenarios: 3273 instead of
+  // 4556 iterations; 200 episodes: real-time factor median 2.2x higher in the lane-change
+  // family, 1.3x in the emergency braking), but in emergency-braking episode 181 LSTM-MPC then
+  // swerves half beside the stopped truck and collides (docs/closed-loop.md, "Known
+  // limitations"). Set closed_loop.controller.mpc.ipopt.warm_start_*push* to use them.
   return s;
 }
 
