@@ -38,7 +38,9 @@ TEST_CASE("getrusage outside a scope is the kernel's", "[control][ipopt_clock]")
   REQUIRE(getrusage(RUSAGE_SELF, &ours) == 0);
   REQUIRE(syscall(SYS_getrusage, RUSAGE_SELF, &kernel) == 0);
   CHECK(LooksLikeKernelFigures(ours));
-  CHECK(ours.ru_maxrss == kernel.ru_maxrss);
+  // The peak resident set only grows, and the kernel's reading comes second: under ASan the
+  // allocations between the two calls have raised it by a page or more.
+  CHECK(ours.ru_maxrss <= kernel.ru_maxrss);
   // CPU time only grows, and this process has run for far less than the monotonic clock's age.
   CHECK(Seconds(ours.ru_utime) <= Seconds(kernel.ru_utime));
   CHECK(Seconds(kernel.ru_utime) < MonotonicSeconds());
