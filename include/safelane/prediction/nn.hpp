@@ -166,6 +166,15 @@ class Dense {
   Parameter<T> W_, b_;
 };
 
+/// g = the gate pre-activations [f; i; a; o] of one step (4H x B): sigmoid on f, i and o, tanh
+/// on the candidate a, equations (1), (3), (4) and o_t.
+template <typename T>
+void ActivateLstmGates(Matrix<T>& g, Eigen::Index H) {
+  g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
+  g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
+  g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+}
+
 /// The LSTM recurrence for inference, equations (1)-(6) from h_0 = c_0 = 0, on W = [W_h  W_x]
 /// (4H x (H + I)) and b: the input part of the gate product, W_x x_t + b, for all steps in one
 /// product before the recurrence, or once when the input is the same at every step (the
@@ -187,9 +196,7 @@ Matrix<T> LstmInferSteps(const MW& W, const MB& b, const MX& x, int steps, bool 
       g.noalias() = W.leftCols(H) * hs.middleCols((t - 1) * B, B);
       g += zx_t;
     }
-    g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
-    g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
-    g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+    ActivateLstmGates(g, H);
     c = (g.topRows(H).array() * c.array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
     hs.middleCols(t * B, B) = (g.bottomRows(H).array() * c.array().tanh()).matrix();
   }
@@ -372,13 +379,11 @@ class Lstm {
   ParameterList<T> Parameters() { return {&W_, &b_}; }
 
  private:
-  /// g = the gate pre-activations of step t: activates rows [f; i; a; o] (sigmoid on f, i and
-  /// o, tanh on the candidate a) and writes c_{t+1}, tanh(c_{t+1}) and h_{t+1}, eq. (1)-(6).
+  /// g = the gate pre-activations of step t: activates them and writes c_{t+1}, tanh(c_{t+1})
+  /// and h_{t+1}, equations (5) and (6).
   void ActivateGatesAndStep(Matrix<T>& g, Cache& k, int t) const {
     const int H = hidden_;
-    g.topRows(2 * H) = (T(1) / (T(1) + (-g.topRows(2 * H).array()).exp())).matrix();
-    g.middleRows(2 * H, H) = g.middleRows(2 * H, H).array().tanh().matrix();
-    g.bottomRows(H) = (T(1) / (T(1) + (-g.bottomRows(H).array()).exp())).matrix();
+    ActivateLstmGates(g, H);
     k.c[t + 1] = (g.topRows(H).array() * k.c[t].array() + g.middleRows(H, H).array() * g.middleRows(2 * H, H).array()).matrix();
     k.tanh_c[t] = k.c[t + 1].array().tanh().matrix();
     k.h[t + 1] = (g.bottomRows(H).array() * k.tanh_c[t].array()).matrix();
