@@ -36,7 +36,6 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
-#include "safelane/prediction/nn.hpp"
 #include "safelane/sim/comparison.hpp"
 #include "safelane/sim/sweep.hpp"
 
@@ -290,11 +289,7 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     return kExitFailure;
   }
 
-  const BuildInfo& b = GetBuildInfo();
-  const nlohmann::json provenance = {{"version", b.version},   {"commit", b.commit},          {"compiler", b.compiler},
-                                     {"ipopt", b.ipopt_version}, {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
-                                     {"eigen", b.eigen_version}, {"prediction_kernel", nn::simd::InferenceKernelDescription()},
-                                     {"machine", MachineDescription()}};
+  const nlohmann::json provenance = ProvenanceJson();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // Peak resident memory [KiB, Linux ru_maxrss]: this process, and the largest finished worker.
   rusage self{}, children{};

@@ -34,12 +34,14 @@ bool LooksLikeKernelFigures(const rusage& u) { return u.ru_maxrss > 0; }
 
 TEST_CASE("getrusage outside a scope is the kernel's", "[control][ipopt_clock]") {
   REQUIRE_FALSE(IpoptClockScope::Active());
-  rusage ours{}, kernel{};
+  rusage before{}, ours{}, kernel{};
+  REQUIRE(syscall(SYS_getrusage, RUSAGE_SELF, &before) == 0);
   REQUIRE(getrusage(RUSAGE_SELF, &ours) == 0);
   REQUIRE(syscall(SYS_getrusage, RUSAGE_SELF, &kernel) == 0);
   CHECK(LooksLikeKernelFigures(ours));
-  // The peak resident set only grows, and the kernel's reading comes second: under ASan the
-  // allocations between the two calls have raised it by a page or more.
+  // The peak resident set only grows, and may between two calls (it did under ASan): the
+  // interposed reading must lie between the kernel's readings just before and just after.
+  CHECK(before.ru_maxrss <= ours.ru_maxrss);
   CHECK(ours.ru_maxrss <= kernel.ru_maxrss);
   // CPU time only grows, and this process has run for far less than the monotonic clock's age.
   CHECK(Seconds(ours.ru_utime) <= Seconds(kernel.ru_utime));

@@ -254,6 +254,7 @@ class Lstm {
     if (steps == 0) throw std::invalid_argument("LSTM: empty input sequence");
     const Eigen::Index B = xs[0].cols();
     const int H = hidden_;
+    k.x_constant.resize(0, 0);  // not ForwardConstantInput's cache (Backward tells them apart by it)
     k.hx.resize(H + in_, steps * B);
     k.gates.resize(steps);
     k.tanh_c.resize(steps);
@@ -271,7 +272,6 @@ class Lstm {
       g.colwise() += b_.value.col(0);
       ActivateGatesAndStep(g, k, t);
     }
-    k.x_constant.resize(0, 0);
   }
 
   /// Inference: the same equations as Forward without what back-propagation keeps (see
@@ -356,7 +356,7 @@ class Lstm {
       } else {
         dhx.noalias() = W_.value.transpose() * dz;
         dh_next = dhx.topRows(H);
-        if (dxs) (*dxs)[t] = dhx.bottomRows(in_);
+        (*dxs)[t] = dhx.bottomRows(in_);
       }
       dc_next = (dc.array() * f).matrix();
     }
