@@ -95,6 +95,7 @@ struct NonlinearMpc::Impl {
                             const MpcReference& reference, const std::vector<VehicleTrack>& obstacles,
                             MpcStart start) = 0;
   virtual void Reset() = 0;
+  virtual void SetLateralBounds(double min_y_m, double max_y_m) = 0;
   virtual int nx() const = 0;
   virtual Eigen::VectorXd StateVector(const VehicleState& s) const = 0;
   MpcSettings settings;
@@ -150,6 +151,11 @@ class MpcCore final : public NonlinearMpc::Impl {
     has_multipliers_ = false;
     has_plan_ = false;
     fallback_shifts_ = 0;
+  }
+  void SetLateralBounds(double min_y_m, double max_y_m) override {
+    settings.min_y_m = min_y_m;
+    settings.max_y_m = max_y_m;
+    if (problem_) problem_->SetLateralBounds(min_y_m, max_y_m);  // read again by every solve's get_bounds_info
   }
 
   MpcSolution Solve(double t0_s, const Eigen::VectorXd& x_init, const ControlInput& u_prev,
@@ -410,6 +416,12 @@ MpcSolution NonlinearMpc::Solve(double t0_s, const Eigen::VectorXd& x_init, cons
   return impl_->Solve(t0_s, x_init, u_prev, reference, obstacles, start);
 }
 void NonlinearMpc::Reset() { impl_->Reset(); }
+void NonlinearMpc::SetLateralBounds(double min_y_m, double max_y_m) {
+  if (std::isnan(min_y_m) || std::isnan(max_y_m) || !(min_y_m < max_y_m))
+    throw InvalidParameter("mpc.min_y_m", "must be < max_y_m (got " + std::to_string(min_y_m) + " and " +
+                                              std::to_string(max_y_m) + ")");
+  impl_->SetLateralBounds(min_y_m, max_y_m);
+}
 const MpcSettings& NonlinearMpc::settings() const { return impl_->settings; }
 int NonlinearMpc::state_dimension() const { return impl_->nx(); }
 Eigen::VectorXd NonlinearMpc::StateVector(const VehicleState& s) const { return impl_->StateVector(s); }

@@ -82,6 +82,9 @@ struct MpcModelTraits<DynamicBicycle> {
 /// One obstacle at one stage, as the constraint sees it.
 struct ObstacleStage {
   double x_m = 0.0, y_m = 0.0, speed_mps = 0.0;
+  /// 1: the lateral term of the keep-out region counts; 0: the ego's Y bounds keep it from ever
+  /// getting beside the obstacle at this stage (MpcSafetyOptions::keep_behind_when_beside_unreachable).
+  double lateral_weight = 1.0;
 };
 struct ObstacleData {
   double length_m = 4.5, width_m = 1.8;
@@ -114,6 +117,7 @@ class MpcProblem {
     soft_ = s.safety.soft;
     gipps_ = s.safety.kind == MpcSafetyOptions::Kind::kGipps;
     p_ = s.safety.lateral_exponent;
+    along_road_ = s.weights.speed_along_road;
     n_safety_ = N_ * n_obs_;
     n_base_ = N_ * kL + kNx;
     n_ = n_base_ + (soft_ ? n_safety_ : 0);
@@ -142,6 +146,10 @@ class MpcProblem {
   int nnz_hess() const { return static_cast<int>(hess_row_.size()); }
   int horizon() const { return N_; }
   int n_obstacles() const { return n_obs_; }
+  void SetLateralBounds(double min_y_m, double max_y_m) {
+    s_.min_y_m = min_y_m;
+    s_.max_y_m = max_y_m;
+  }
   int n_safety() const { return n_safety_; }
   bool soft() const { return soft_; }
   int row_safety() const { return row_safe_; }
@@ -162,6 +170,7 @@ class MpcProblem {
     u_prev_ << u_prev.steering_rad, u_prev.accel_mps2;
     for (int k = 0; k <= N_; ++k) ref_[k] = reference.Sample(t0_s + k * s_.step_s);
     const double ego_half_w = 0.5 * s_.ego_geometry.width_m;
+    const auto [min_y, max_y] = YBounds();
     for (int o = 0; o < n_obs_; ++o) {
       const VehicleTrack& tr = obstacles[o];
       ObstacleData& d = obstacles_[o];
@@ -173,7 +182,9 @@ class MpcProblem {
       d.stages.resize(N_);
       for (int k = 1; k <= N_; ++k) {
         const TrajectoryPoint p = tr.trajectory.Sample(t0_s + k * s_.step_s);
-        d.stages[k - 1] = {p.x_m, p.y_m, p.speed_mps * std::cos(p.heading_rad)};
+        const double farthest_dy = std::max(std::abs(min_y - p.y_m), std::abs(max_y - p.y_m));
+        const bool unreachable = gipps_ && s_.safety.keep_behind_when_beside_unreachable && farthest_dy < d.semi_axis_y_m;
+        d.stages[k - 1] = {p.x_m, p.y_m, p.speed_mps * std::cos(p.heading_rad), unreachable ? 0.0 : 1.0};
       }
     }
     Invalidate();
@@ -184,16 +195,20 @@ class MpcProblem {
     derivs_valid_ = false;
   }
 
+  /// The bounds on Y of this solve. They widen to the initial position when the car starts
+  /// outside them (after a fallback, or a plant that drifted): it may not move further out, but
+  /// the problem stays feasible instead of being infeasible at stage 0 for the rest of the episode.
+  std::pair<double, double> YBounds() const {
+    return {std::min(s_.min_y_m, x_init_(1)), std::max(s_.max_y_m, x_init_(1))};
+  }
+
   void Bounds(double* xl, double* xu, double* gl, double* gu) const {
     const double inf = 2e19;
     for (int i = 0; i < n_; ++i) {
       xl[i] = -inf;
       xu[i] = inf;
     }
-    // The Y bounds widen to the initial position when the car starts outside them (after a
-    // fallback, or a plant that drifted): it may not move further out, but the problem stays
-    // feasible instead of being infeasible at stage 0 for the rest of the episode.
-    const double min_y = std::min(s_.min_y_m, x_init_(1)), max_y = std::max(s_.max_y_m, x_init_(1));
+    const auto [min_y, max_y] = YBounds();
     for (int k = 0; k <= N_; ++k) {
       if (std::isfinite(min_y)) xl[StateIndex(k, 1)] = min_y;
       if (std::isfinite(max_y)) xu[StateIndex(k, 1)] = max_y;
@@ -232,6 +247,37 @@ class MpcProblem {
     std::copy(hess_col_.begin(), hess_col_.end(), cols);
   }
 
+  /// The speed the cost tracks and its first derivatives: the body speed, or (weights.
+  /// speed_along_road) its component along the road u = v cos psi (v_x cos psi for the dynamic
+  /// model). With the body speed a car held back by a keep-out constraint keeps its speed up by
+  /// weaving, covering less road at the same v (it did, braking behind a truck). The dynamic
+  /// model's -v_y sin psi is left out: it makes the term indefinite in (psi, v_y) (Hessian
+  /// determinant -(u - v_ref)^2 at psi = 0), which cost the cold solves 30-60 % more iterations.
+  struct SpeedTerm {
+    double value, d_speed, d_psi;
+  };
+  SpeedTerm TrackedSpeed(const double* x) const {
+    if (!along_road_) return {x[kSpeed], 1.0, 0.0};
+    const double c = std::cos(x[kPsi]), sn = std::sin(x[kPsi]);
+    return {x[kSpeed] * c, c, -x[kSpeed] * sn};
+  }
+  /// obj_factor times the Hessian of sum_k f_k w_v (u_k - v_ref)^2 over (psi, v):
+  /// 2 w_v (grad u grad u' + (u - v_ref) Hess u), with d2u/dpsi2 = -u and d2u/dpsi dv = -sin psi.
+  void AddSpeedCostHessian(const double* w, double obj_factor, double* v) const {
+    const MpcWeights& q = s_.weights;
+    for (int k = 0; k <= N_; ++k) {
+      const double f = k < N_ ? 1.0 : q.terminal_factor;
+      if (f == 0.0) continue;
+      const double* x = w + k * kL;
+      const SpeedTerm u = TrackedSpeed(x);
+      const double c2 = 2.0 * obj_factor * f * q.speed, e = u.value - ref_[k].speed_mps;
+      const int* idx = &hess_speed_[k * kSpeedHess];
+      v[idx[0]] += c2 * (u.d_psi * u.d_psi - e * u.value);
+      v[idx[1]] += c2 * (u.d_speed * u.d_psi - e * std::sin(x[kPsi]));
+      v[idx[2]] += c2 * u.d_speed * u.d_speed;
+    }
+  }
+
   // ---- objective -----------------------------------------------------------------------
   double Objective(const double* w) const {
     const MpcWeights& q = s_.weights;
@@ -241,7 +287,7 @@ class MpcProblem {
       if (f == 0.0) continue;
       const double* x = w + k * kL;
       J += f * (q.lateral_offset * Square(x[1] - ref_[k].y_m) + q.heading * Square(x[kPsi] - ref_[k].heading_rad) +
-                q.speed * Square(x[kSpeed] - ref_[k].speed_mps));
+                q.speed * Square(TrackedSpeed(x).value - ref_[k].speed_mps));
     }
     for (int k = 0; k < N_; ++k) {
       const double* u = w + k * kL + kNx;
@@ -269,7 +315,10 @@ class MpcProblem {
       double* g = grad + k * kL;
       g[1] += 2.0 * f * q.lateral_offset * (x[1] - ref_[k].y_m);
       g[kPsi] += 2.0 * f * q.heading * (x[kPsi] - ref_[k].heading_rad);
-      g[kSpeed] += 2.0 * f * q.speed * (x[kSpeed] - ref_[k].speed_mps);
+      const SpeedTerm u = TrackedSpeed(x);
+      const double e = 2.0 * f * q.speed * (u.value - ref_[k].speed_mps);
+      g[kSpeed] += e * u.d_speed;
+      g[kPsi] += e * u.d_psi;
     }
     for (int k = 0; k < N_; ++k) {
       const double* u = w + k * kL + kNx;
@@ -341,6 +390,7 @@ class MpcProblem {
   void Hessian(const double* w, double obj_factor, const double* lambda, double* v) {
     const int nnz = nnz_hess();
     for (int e = 0; e < nnz; ++e) v[e] = obj_factor * hess_cost_[e];
+    if (along_road_) AddSpeedCostHessian(w, obj_factor, v);
     if (lambda == nullptr) return;
     EnsureDerivatives(w);
     for (int k = 0; k < N_; ++k) {
@@ -430,7 +480,7 @@ class MpcProblem {
     const double a = gipps_ ? SemiAxisX(w[StateIndex(k, kSpeed)], d, os).value() : s_.safety.ellipse_semi_axis_x_m;
     const double dx = (w[StateIndex(k, 0)] - os.x_m) / a;
     const double dy = (w[StateIndex(k, 1)] - os.y_m) / d.semi_axis_y_m;
-    return dx * dx + IntPow(dy, p_);
+    return dx * dx + os.lateral_weight * IntPow(dy, p_);
   }
   /// max over safety constraints of max(0, 1 - g).
   double MaxSafetyViolation(const double* w) const {
@@ -490,9 +540,9 @@ class MpcProblem {
     const double ia2 = 1.0 / (a * a);
     SafetyDerivatives r{};
     r.gx = 2.0 * ex * ia2;
-    r.gy = p_ * IntPow(ey, p_ - 1) / b;
+    r.gy = os.lateral_weight * p_ * IntPow(ey, p_ - 1) / b;
     r.hxx = 2.0 * ia2;
-    r.hyy = p_ * (p_ - 1) * IntPow(ey, p_ - 2) / (b * b);
+    r.hyy = os.lateral_weight * p_ * (p_ - 1) * IntPow(ey, p_ - 2) / (b * b);
     // d/da (a^-2) = -2 a^-3, d2/da2 = 6 a^-4
     r.gv = ex * ex * (-2.0 * ia2 / a) * da;
     r.hxv = 2.0 * ex * (-2.0 * ia2 / a) * da;
@@ -684,12 +734,21 @@ class MpcProblem {
         for (int b = 0; b <= a; ++b)
           hess_stage_[k * D2::kHess + D2::Index(a, b)] = HessEntry(k * kL + ReducedLocal(a), k * kL + ReducedLocal(b));
     // Cost: diagonal state terms, input terms and the input-change coupling.
+    hess_speed_.assign(along_road_ ? (N_ + 1) * kSpeedHess : 0, -1);
     for (int k = 0; k <= N_; ++k) {
       const double f = k < N_ ? 1.0 : q.terminal_factor;
       if (f == 0.0) continue;
       AddCost(StateIndex(k, 1), StateIndex(k, 1), 2.0 * f * q.lateral_offset);
       AddCost(StateIndex(k, kPsi), StateIndex(k, kPsi), 2.0 * f * q.heading);
-      AddCost(StateIndex(k, kSpeed), StateIndex(k, kSpeed), 2.0 * f * q.speed);
+      if (!along_road_) {
+        AddCost(StateIndex(k, kSpeed), StateIndex(k, kSpeed), 2.0 * f * q.speed);
+      } else {
+        // (psi, v) block of the along-road speed term, filled at every evaluation.
+        int* idx = &hess_speed_[k * kSpeedHess];
+        idx[0] = HessEntry(StateIndex(k, kPsi), StateIndex(k, kPsi));
+        idx[1] = HessEntry(StateIndex(k, kSpeed), StateIndex(k, kPsi));
+        idx[2] = HessEntry(StateIndex(k, kSpeed), StateIndex(k, kSpeed));
+      }
     }
     for (int k = 0; k < N_; ++k) {
       // u_k enters the change terms of k and k + 1 (k = 0: only if that term is penalised)
@@ -787,6 +846,9 @@ class MpcProblem {
   std::vector<int> hess_row_, hess_col_;
   std::map<std::pair<int, int>, int> hess_map_;
   std::vector<double> hess_cost_;
+  static constexpr int kSpeedHess = 3;  ///< (psi,psi) (v,psi) (v,v)
+  std::vector<int> hess_speed_;         ///< per stage k = 0..N, when along_road_
+  bool along_road_ = false;             ///< weights.speed_along_road
   std::vector<int> hess_stage_;
   std::vector<int> hess_safe_;
 };

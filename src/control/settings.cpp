@@ -23,8 +23,8 @@ void MpcWeights::Validate(const std::string& prefix) const {
 void MpcSafetyOptions::Validate(const std::string& prefix) const {
   gipps.Validate(prefix + ".gipps");
   detail::RequireNonNegative(lateral_margin_m, prefix + ".lateral_margin_m");
-  if (lateral_exponent != 2 && lateral_exponent != 4)
-    throw InvalidParameter(prefix + ".lateral_exponent", "must be 2 or 4");
+  if (lateral_exponent < 2 || lateral_exponent > 16 || lateral_exponent % 2 != 0)
+    throw InvalidParameter(prefix + ".lateral_exponent", "must be an even integer in 2..16");
   detail::RequirePositive(ellipse_semi_axis_x_m, prefix + ".ellipse_semi_axis_x_m");
   detail::RequirePositive(ellipse_semi_axis_y_m, prefix + ".ellipse_semi_axis_y_m");
   detail::RequirePositive(l1_penalty, prefix + ".l1_penalty");
@@ -113,6 +113,7 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   s.ego_geometry = v.geometry;
   s.rk4_substeps = 1;
   s.weights.terminal_factor = 1.0;
+  s.weights.speed_along_road = true;  // see MpcWeights: the body speed invites weaving behind a braking car
   s.max_steering_rad = 0.5;                             // far beyond highway use; the 1.066 rad lock is for parking
   s.max_steering_rate_radps = v.max_steering_rate_radps;  // 0.4 rad/s, CommonRoad vehicle 2
   s.min_accel_mps2 = -6.0;

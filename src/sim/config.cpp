@@ -239,6 +239,7 @@ void Fields(V& v, Ref<V, MpcWeights> s) {
   v("lateral_offset", s.lateral_offset);
   v("heading", s.heading);
   v("speed", s.speed);
+  v("speed_along_road", s.speed_along_road);
   v("steering", s.steering);
   v("accel", s.accel);
   v("steering_change", s.steering_change);
@@ -254,6 +255,7 @@ void Fields(V& v, Ref<V, MpcSafetyOptions> s) {
   v("gipps", s.gipps);
   v("lateral_margin_m", s.lateral_margin_m);
   v("lateral_exponent", s.lateral_exponent);
+  v("keep_behind_when_beside_unreachable", s.keep_behind_when_beside_unreachable);
   v("ellipse_semi_axis_x_m", s.ellipse_semi_axis_x_m);
   v("ellipse_semi_axis_y_m", s.ellipse_semi_axis_y_m);
   v("soft", s.soft);
@@ -314,6 +316,8 @@ void Fields(V& v, Ref<V, MpcControllerOptions> s) {
   v("abort_safe_distance_fraction", s.abort_safe_distance_fraction);
   v("abort_check_step_s", s.abort_check_step_s);
   v("max_plausible_speed_mps", s.max_plausible_speed_mps);
+  v("confine_to_lanes", s.confine_to_lanes);
+  v("lane_overhang_m", s.lane_overhang_m);
 }
 template <typename V>
 void Fields(V& v, Ref<V, ObserverOptions> s) {

@@ -71,6 +71,7 @@ void MpcControllerOptions::Validate(const std::string& prefix) const {
   detail::RequireInRange(abort_safe_distance_fraction, 0.0, 1.0, prefix + ".abort_safe_distance_fraction");
   detail::RequirePositive(abort_check_step_s, prefix + ".abort_check_step_s");
   detail::RequirePositive(max_plausible_speed_mps, prefix + ".max_plausible_speed_mps");
+  detail::RequireInRange(lane_overhang_m, 0.0, 2.0, prefix + ".lane_overhang_m");
 }
 
 MpcController::MpcController(std::shared_ptr<const Predictor> predictor, const MpcControllerOptions& options)
@@ -172,12 +173,15 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
   };
 
   if (manoeuvre_) {
-    if (t >= manoeuvre_->lane_change_end_time_s() && occupied == manoeuvre_target_lane_) {
+    if (t >= manoeuvre_->lane_change_end_time_s() && occupied == manoeuvre_target_lane_ &&
+        (!options_.confine_to_lanes || InLaneCorridor(road, obs, manoeuvre_target_lane_))) {
       // The path has ended and the ego is in the target lane: keep that lane from now on.
       lane_ = manoeuvre_target_lane_;
       manoeuvre_.reset();
       log.decision = "keep-lane";
-    } else if (occupied == manoeuvre_source_lane_ && RemainingMargin(obs, predicted) < 0.0) {
+    } else if ((occupied == manoeuvre_source_lane_ ||
+                (options_.confine_to_lanes && !InLaneCorridor(road, obs, manoeuvre_target_lane_))) &&
+               RemainingMargin(obs, predicted) < 0.0) {
       // Not yet across and the gap is closing on the new predictions: give the change up.
       manoeuvre_.reset();
       ++aborts_;
@@ -187,10 +191,11 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
       log.decision = "changing";
     }
   }
-  if (!manoeuvre_ && log.decision.empty() && occupied != lane_) {
+  if (!manoeuvre_ && log.decision.empty() && occupied != lane_ && !options_.confine_to_lanes) {
     // Not changing lanes, yet the ego is nearer another lane's centre (the MPC moved it there to
     // keep clear of a vehicle): that is the lane it is in now; a lane change out of it is
-    // planned like any other rather than forced back along the old reference.
+    // planned like any other rather than forced back along the old reference. (Confined to its
+    // lanes the MPC cannot do that: a car across a marking is returning from an aborted change.)
     lane_ = occupied;
   }
   if (!manoeuvre_ && log.decision.empty()) {
@@ -236,6 +241,44 @@ double MpcController::RemainingMargin(const EgoObservation& obs, const std::vect
   return worst;
 }
 
+// Confinement (options_.confine_to_lanes). The car's allowed outer edge is the lane marking plus
+// the overhang; its centre then stays `reach` inside the lane's edges.
+double MpcController::LaneReach(double ego_width_m) const { return 0.5 * ego_width_m - options_.lane_overhang_m; }
+
+bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& obs, int lane) const {
+  const double half_free = 0.5 * road.lane_width_m() - LaneReach(obs.vehicle->geometry.width_m);
+  // No tolerance: a change completes only once the car is within the bounds it will keep, or
+  // the first solve of the new lane starts outside them (and moving out: infeasible; it was).
+  return std::abs(obs.ego.y_m - road.LaneCenterY(lane)) <= std::max(half_free, 0.0);
+}
+
+void MpcController::ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m) {
+  // The lanes the decision layer gives the car (the kept lane; source and target during a
+  // change) and those its body is already in beyond the overhang and a tolerance for the
+  // plant's deviation from the plan: a car across a marking (after an aborted change, or a
+  // change the MPC held back from) may go either way, but a car in its lane cannot swerve into
+  // the next one on the MPC's own initiative.
+  const double reach = LaneReach(ego_width_m);
+  const double inset = options_.lane_overhang_m + kLaneDeviationTolerance_m;
+  const auto lane_at = [&](double y) { return std::clamp(road.LaneAt(y), 1, road.lane_count()); };
+  const int body_right = lane_at(std::min(ego_y_m, ego_y_m - 0.5 * ego_width_m + inset));
+  const int body_left = lane_at(std::max(ego_y_m, ego_y_m + 0.5 * ego_width_m - inset));
+  const int target = manoeuvre_ ? manoeuvre_target_lane_ : lane_;
+  const int a = std::min({lane_, target, body_right});
+  const int b = std::max({lane_, target, body_left});
+  const double half_lane = 0.5 * road.lane_width_m();
+  // A car beyond these (the plant strays from the plan) may stay where it is but not go farther
+  // out: the problem widens its bounds to the present Y only. Widening by the car's outward
+  // lateral speed instead lets it walk out of its lane step by step (it did).
+  const double lo = road.LaneCenterY(a) - half_lane + reach;
+  const double hi = road.LaneCenterY(b) + half_lane - reach;
+  // A car wider than its lane (less the overhang) gets its lane centre: min < max must hold.
+  const double mid = 0.5 * (lo + hi);
+  const double min_y = std::max(road_min_y_m_, std::min(lo, mid - 1e-3));
+  const double max_y = std::min(road_max_y_m_, std::max(hi, mid + 1e-3));
+  mpc_->SetLateralBounds(min_y, max_y);
+}
+
 ControlInput MpcController::Step(const EgoObservation& obs) {
   if (!obs.scene || !obs.vehicle) throw std::invalid_argument("MpcController::Step: observation without scene or vehicle");
   const Highway& road = obs.scene->highway;
@@ -244,6 +287,8 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
     s.ego_geometry = obs.vehicle->geometry;
     s.min_y_m = road.RightEdgeY() + 0.5 * obs.vehicle->geometry.width_m;
     s.max_y_m = road.LeftEdgeY() - 0.5 * obs.vehicle->geometry.width_m;
+    road_min_y_m_ = s.min_y_m;
+    road_max_y_m_ = s.max_y_m;
     mpc_ = std::make_unique<NonlinearMpc>(DynamicBicycle(*obs.vehicle, options_.mpc_model), s);
     planner_.emplace(options_.planner, DefaultSafeDistanceModel(), road);
   }
@@ -263,6 +308,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   log.ego = obs.ego;
   log.predictions = Predict(obs, times, log);
   Decide(obs, log.predictions, log);
+  if (options_.confine_to_lanes) ConfineToLanes(road, obs.ego.y_m, obs.vehicle->geometry.width_m);
 
   MpcSolution sol;
   if (manoeuvre_) {

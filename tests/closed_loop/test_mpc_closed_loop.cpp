@@ -111,6 +111,14 @@ TEST_CASE("every MPC variant brakes behind the truck without collision", "[integ
     CHECK_FALSE(run.metrics.collision);
     CHECK(run.metrics.max_decel_mps2 > 1.0);  // it did slow down for the truck
     CHECK(run.metrics.min_gap_m > 0.0);
+    // Confined to its lane (the default), it brakes behind the truck instead of swerving past
+    // it: the centre stays within lane 2's corridor (half lane - half width + overhang) plus the
+    // plant's allowed deviation from the plan.
+    const MpcControllerOptions c;
+    const double corridor_m = 0.5 * Highway(s.road).lane_width_m() - 0.5 * VehicleGeometry{}.width_m + c.lane_overhang_m;
+    double max_offset_m = 0.0;
+    for (const StepRecord& r : run.steps) max_offset_m = std::max(max_offset_m, std::abs(r.ego.y_m));
+    CHECK(max_offset_m <= corridor_m + MpcController::kLaneDeviationTolerance_m);
     double first = NAN;
     for (const StepRecord& r : run.steps)
       if (r.command.accel_mps2 < -1.0) {

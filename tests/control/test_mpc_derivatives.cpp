@@ -368,3 +368,57 @@ TEST_CASE("stage passes are reused only where a stage's speeds and inputs are un
     CHECK((J - fresh(w2).first).cwiseAbs().maxCoeff() == 0.0);
   }
 }
+
+TEST_CASE("keep-out: the lateral term is dropped only where the Y bounds keep the ego from getting beside", "[unit][control]") {
+  // Default scenario: a truck ahead in lane 2 (y = 0), two cars in lane 3 (y = 3.75). Confined
+  // to lane 2 (|Y| <= 1.15) the ego can never be beside the truck (b = 0.9 + 1.275 + 0.3 m),
+  // but it can be beside the lane-3 cars.
+  const MpcScenario sc = NmpcDefaultScenario();
+  using P = MpcProblem<DynamicBicycle>;
+  for (const bool keep_behind : {true, false}) {
+    MpcSettings s = sc.settings;
+    s.min_y_m = -1.15;
+    s.max_y_m = 1.15;
+    s.safety.keep_behind_when_beside_unreachable = keep_behind;
+    P p(sc.dynamic, s, static_cast<int>(sc.obstacles.size()));
+    p.SetData(0.0, P::State(sc.x_init), ControlInput{}, *sc.reference, sc.obstacles);
+    std::vector<double> w(p.n(), 0.0);
+    p.ColdStart(w.data());
+    const int k = 10;
+    std::vector<double> moved = w;
+    moved[P::StateIndex(k, 1)] += 0.8;  // slide toward the left bound
+    INFO("keep_behind_when_beside_unreachable = " << keep_behind);
+    // The truck: its keep-out value depends on Y only without the option.
+    CHECK((p.SafetyValue(moved.data(), k, 0) == p.SafetyValue(w.data(), k, 0)) == keep_behind);
+    // The lane-3 cars: always.
+    CHECK(p.SafetyValue(moved.data(), k, 1) != p.SafetyValue(w.data(), k, 1));
+  }
+}
+
+TEST_CASE("the speed term tracks the speed along the road when asked", "[unit][control]") {
+  // Zero weights but the speed's: J = w_v sum_k (u_k - v_ref)^2 with u = v_x cos psi.
+  const MpcScenario sc = NmpcDefaultScenario();
+  using P = MpcProblem<DynamicBicycle>;
+  const ConstantLaneReference ref(0.0, 30.0);
+  for (const bool along_road : {true, false}) {
+    MpcSettings s = sc.settings;
+    s.horizon_steps = 4;
+    s.weights = MpcWeights{};
+    s.weights.lateral_offset = s.weights.heading = s.weights.steering = s.weights.accel = 0.0;
+    s.weights.steering_change = s.weights.accel_change = 0.0;
+    s.weights.terminal_factor = 1.0;
+    s.weights.speed_along_road = along_road;
+    s.safety.soft = false;
+    P p(sc.dynamic, s, 0);
+    p.SetData(0.0, P::State(sc.x_init), ControlInput{}, ref, {});
+    std::vector<double> w(p.n(), 0.0);
+    const double psi = 0.3, vx = 20.0;
+    for (int k = 0; k <= s.horizon_steps; ++k) {
+      w[P::StateIndex(k, DynamicBicycle::kPsi)] = psi;
+      w[P::StateIndex(k, DynamicBicycle::kVx)] = vx;
+    }
+    const double u = along_road ? vx * std::cos(psi) : vx;
+    INFO("along the road: " << along_road);
+    CHECK(p.Objective(w.data()) == Approx(s.weights.speed * (s.horizon_steps + 1) * (u - 30.0) * (u - 30.0)).epsilon(1e-12));
+  }
+}

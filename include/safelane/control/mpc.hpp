@@ -45,6 +45,11 @@ struct MpcWeights {
   double lateral_offset = 1.0;   ///< w_y [1/m^2]
   double heading = 10.0;         ///< w_psi [1/rad^2]
   double speed = 0.5;            ///< w_v [s^2/m^2]
+  /// The speed term tracks the speed along the road, v cos psi (dynamic model: v_x cos psi),
+  /// instead of the body speed v. With the body speed a car held back by a keep-out constraint
+  /// keeps its speed (and its cost) up by weaving across its lane, covering less road at the
+  /// same v. false: the reference problem's cost (NMPC-BENCHMARK.md).
+  bool speed_along_road = false;
   double steering = 5.0;         ///< w_delta [1/rad^2]
   double accel = 0.1;            ///< w_a [s^4/m^2]
   double steering_change = 50.0; ///< w_ddelta, per step [1/rad^2]
@@ -63,7 +68,13 @@ struct MpcSafetyOptions {
   Kind kind = Kind::kGipps;
   GippsParameters gipps;                ///< for kGipps
   double lateral_margin_m = 0.3;        ///< kGipps: b = (W_ego + W_obstacle) / 2 + margin (project choice)
-  int lateral_exponent = 4;             ///< p (even, 2 or 4): 4 keeps nearly the full Gipps gap while laterally overlapping
+  int lateral_exponent = 4;             ///< p (even, 2..16): 4 keeps nearly the full Gipps gap while laterally overlapping
+  /// kGipps: at a stage where the ego's Y bounds keep it from getting beside the obstacle
+  /// (|Y - Y_o| < b everywhere between them: a car ahead in the lane the ego is confined to)
+  /// the constraint is the longitudinal |dx| >= a alone. The lateral term would otherwise reward
+  /// sliding toward a bound whenever the slack is active, which cannot make the car safe; it
+  /// made a car braking behind a truck weave across its lane (docs/closed-loop.md).
+  bool keep_behind_when_beside_unreachable = true;
   double ellipse_semi_axis_x_m = 6.0;   ///< kEllipse: a
   double ellipse_semi_axis_y_m = 2.2;   ///< kEllipse: b
   bool soft = true;                     ///< slacks with an L1 + quadratic penalty (false: hard constraints)
@@ -231,6 +242,10 @@ class NonlinearMpc {
 
   /// Forgets the previous solution (the next warm solve is cold).
   void Reset();
+  /// Moves the bounds on the ego centre's Y for the next solves (a decision layer confining the
+  /// car to its lane, or to source and target lane during a change); the warm start is kept.
+  /// Throws InvalidParameter ("mpc.min_y_m") unless min_y_m < max_y_m (infinities allowed).
+  void SetLateralBounds(double min_y_m, double max_y_m);
   const MpcSettings& settings() const;
   int state_dimension() const;
   /// Model state vector from a VehicleState (kinematic: speed = |v|; dynamic: v_x, v_y, r).

@@ -52,6 +52,16 @@ struct MpcControllerOptions {
   /// or it moves farther from the present position than this speed times the lead time (plus
   /// 5 m): no road vehicle does. Project choice, above any speed a scenario allows (60 m/s).
   double max_plausible_speed_mps = 80.0;
+  /// The MPC's lateral bounds follow the decision layer: the ego's lane while it keeps (or waits
+  /// to leave) it, source and target lane during a change. Lane changes are the decision
+  /// layer's (gap acceptance, abort); without the confinement the MPC may also swerve into a
+  /// free neighbouring lane on its own, which can end half beside the obstacle it avoids
+  /// (docs/closed-loop.md, "Known limitations"). false: the whole road, as the MPC's settings.
+  bool confine_to_lanes = true;
+  /// How far the body may reach over the confining lane markings (the car stays a lane's
+  /// width minus this from a centred car in the next lane; drivers' wander on a lane is a few
+  /// tenths of a metre). Project choice.
+  double lane_overhang_m = 0.2;
   void Validate(const std::string& prefix = "mpc_controller") const;
 };
 
@@ -89,6 +99,9 @@ class MpcController : public EgoController {
   /// Null before the first step when made by a factory.
   const Predictor* predictor() const { return predictor_.get(); }
   int lane_changes_started() const { return changes_started_; }
+  /// How far the plant may stray beyond a planned Y bound before its body counts as in the next
+  /// lane (model mismatch between the MPC's and the plant's dynamics). Project choice.
+  static constexpr double kLaneDeviationTolerance_m = 0.3;
   int aborts() const { return aborts_; }
 
  private:
@@ -97,12 +110,19 @@ class MpcController : public EgoController {
   /// Smallest (centre gap - fraction x safe distance) along the rest of the manoeuvre against
   /// the predicted vehicles it overlaps laterally; +inf when none.
   double RemainingMargin(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted) const;
+  /// Sets the MPC's Y bounds for this step (options_.confine_to_lanes).
+  void ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m);
+  /// Distance from the car's centre to its allowed outer edge (half width less the overhang).
+  double LaneReach(double ego_width_m) const;
+  /// Whether the car's centre is within `lane`'s corridor.
+  bool InLaneCorridor(const Highway& road, const EgoObservation& obs, int lane) const;
 
   std::shared_ptr<const Predictor> predictor_;
   PredictorFactory factory_;
   std::string predictor_name_;
   MpcControllerOptions options_;
   std::unique_ptr<NonlinearMpc> mpc_;
+  double road_min_y_m_ = 0.0, road_max_y_m_ = 0.0;  ///< the road edges' bounds on the ego centre
   std::optional<LaneChangePlanner> planner_;
   std::optional<LaneChangeReference> manoeuvre_;  ///< the accepted lane change being driven
   int manoeuvre_source_lane_ = 0;
