@@ -52,13 +52,15 @@ MpcSettings ClosedLoopMpcSettings() {
   // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
   // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
   s.ipopt.tol = 1e-4;
-  // Ipopt's warm-start pushes off the bounds (1e-6) are kept although they cost an unchanged
-  // situation one Ipopt iteration (4 ms; the pushed slacks and multipliers alone put the start
-  // above tol). Pushes of 1e-9 end such steps at iteration 0 (base scenarios: 3273 instead of
-  // 4556 iterations; 200 episodes: real-time factor median 2.2x higher in the lane-change
-  // family, 1.3x in the emergency braking), but in emergency-braking episode 181 LSTM-MPC then
-  // swerves half beside the stopped truck and collides (docs/closed-loop.md, "Known
-  // limitations"). Set closed_loop.controller.mpc.ipopt.warm_start_*push* to use them.
+  // Ipopt's warm-start pushes off the bounds: 1e-9 instead of 1e-6. With 1e-6 the pushed slacks
+  // and multipliers alone put the start above tol, so even an unchanged situation cost one
+  // Ipopt iteration (4 ms); with 1e-9 such steps end at iteration 0 (docs/closed-loop.md,
+  // "Speed"). They were held back while the MPC could swerve past a stopped truck on its own
+  // (emergency-braking episode 181 of LSTM-MPC collided half beside it); confined to its lanes
+  // (MpcControllerOptions::confine_to_lanes) it cannot.
+  s.ipopt.warm_start_bound_push = 1e-9;
+  s.ipopt.warm_start_bound_frac = 1e-9;
+  s.ipopt.warm_start_mult_bound_push = 1e-9;
   return s;
 }
 
