@@ -473,6 +473,26 @@ class MpcProblem {
     ShiftSafetyBlock(prev + row_safe_, out + row_safe_);
   }
 
+  /// a = d_safe with its floor (L_l + L_f)/2 + d_0 reached smoothly: floor + 0.5 (x + sqrt(x^2 +
+  /// eps^2)), x = unbounded - floor, eps = gipps_floor_smoothing_m. The exact max has a kink where
+  /// the leader's speed term cancels the follower's (both slow, or a leader predicted to speed
+  /// up), on which Ipopt cycled until its iteration limit. The smooth one exceeds the exact
+  /// distance by at most eps / 2, at the kink: the MPC keeps slightly more distance, never less.
+  Dual2<1> SemiAxisX(double ego_speed, const ObstacleData& d, const ObstacleStage& os) const {
+    const Dual2<1> v = Dual2<1>::Variable(ego_speed, 0);
+    const double le = s_.ego_geometry.length_m;
+    const GippsParameters& g = s_.safety.gipps;
+    const Dual2<1> unbounded = d.ego_follows
+                                   ? GippsSafeDistanceUnbounded<Dual2<1>>(v, Dual2<1>(os.speed_mps), le, d.length_m, g)
+                                   : GippsSafeDistanceUnbounded<Dual2<1>>(Dual2<1>(os.speed_mps), v, d.length_m, le, g);
+    const double floor_m = 0.5 * (le + d.length_m) + g.standstill_margin_m;
+    const double eps = s_.safety.gipps_floor_smoothing_m;
+    const Dual2<1> x = unbounded - floor_m;
+    if (eps == 0.0) return ValueOf(x) > 0.0 ? unbounded : Dual2<1>(floor_m);
+    const double r = std::sqrt(x.v * x.v + eps * eps);
+    return floor_m + Chain(x, 0.5 * (x.v + r), 0.5 * (1.0 + x.v / r), 0.5 * eps * eps / (r * r * r));
+  }
+
   /// Safety value g (without slack) for stage k = 1..N, obstacle o: >= 1 is safe.
   double SafetyValue(const double* w, int k, int o) const {
     const ObstacleData& d = obstacles_[o];
@@ -517,12 +537,6 @@ class MpcProblem {
     return r;
   }
 
-  Dual2<1> SemiAxisX(double ego_speed, const ObstacleData& d, const ObstacleStage& os) const {
-    const Dual2<1> v = Dual2<1>::Variable(ego_speed, 0);
-    const double le = s_.ego_geometry.length_m;
-    if (d.ego_follows) return GippsSafeDistance<Dual2<1>>(v, Dual2<1>(os.speed_mps), le, d.length_m, s_.safety.gipps);
-    return GippsSafeDistance<Dual2<1>>(Dual2<1>(os.speed_mps), v, d.length_m, le, s_.safety.gipps);
-  }
 
   SafetyDerivatives SafetyDerivs(const double* w, int k, int o) const {
     const ObstacleData& d = obstacles_[o];

@@ -23,6 +23,7 @@ void MpcWeights::Validate(const std::string& prefix) const {
 void MpcSafetyOptions::Validate(const std::string& prefix) const {
   gipps.Validate(prefix + ".gipps");
   detail::RequireNonNegative(lateral_margin_m, prefix + ".lateral_margin_m");
+  detail::RequireNonNegative(gipps_floor_smoothing_m, prefix + ".gipps_floor_smoothing_m");
   if (lateral_exponent < 2 || lateral_exponent > 16 || lateral_exponent % 2 != 0)
     throw InvalidParameter(prefix + ".lateral_exponent", "must be an even integer in 2..16");
   detail::RequirePositive(ellipse_semi_axis_x_m, prefix + ".ellipse_semi_axis_x_m");

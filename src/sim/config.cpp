@@ -255,6 +255,7 @@ void Fields(V& v, Ref<V, MpcSafetyOptions> s) {
   v("gipps", s.gipps);
   v("lateral_margin_m", s.lateral_margin_m);
   v("lateral_exponent", s.lateral_exponent);
+  v("gipps_floor_smoothing_m", s.gipps_floor_smoothing_m);
   v("keep_behind_when_beside_unreachable", s.keep_behind_when_beside_unreachable);
   v("ellipse_semi_axis_x_m", s.ellipse_semi_axis_x_m);
   v("ellipse_semi_axis_y_m", s.ellipse_semi_axis_y_m);

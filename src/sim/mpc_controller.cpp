@@ -97,6 +97,7 @@ void MpcController::Reset() {
   if (mpc_) mpc_->Reset();
   if (factory_) predictor_.reset();  // the next episode's world may differ
   manoeuvre_.reset();
+  plan_shortfall_m_ = 0.0;
   lane_ = 0;
   next_plan_s_ = 0.0;
   changes_started_ = 0;
@@ -175,8 +176,19 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
   };
 
   if (manoeuvre_) {
-    if (t >= manoeuvre_->lane_change_end_time_s() && occupied == manoeuvre_target_lane_ &&
-        (!options_.confine_to_lanes || InLaneCorridor(road, obs, manoeuvre_target_lane_))) {
+    const auto abort_change = [&] {
+      manoeuvre_.reset();
+      ++aborts_;
+      log.decision = "aborted";
+      next_plan_s_ = t + 4.0 * options_.replan_period_s;  // let the situation settle before retrying
+    };
+    if (plan_shortfall_m_ > 0.5 * road.lane_width_m()) {
+      // The MPC turned back: its last plan ends more than half a lane short of the path, toward
+      // the source lane (its keep-out constraints, with the full Gipps distance, would not let
+      // it in). Completing the change now would hand it a target lane it is leaving.
+      abort_change();
+    } else if (t >= manoeuvre_->lane_change_end_time_s() && occupied == manoeuvre_target_lane_ &&
+               (!options_.confine_to_lanes || InLaneCorridor(road, obs, manoeuvre_target_lane_))) {
       // The path has ended and the ego is in the target lane: keep that lane from now on.
       lane_ = manoeuvre_target_lane_;
       manoeuvre_.reset();
@@ -185,10 +197,7 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
                 (options_.confine_to_lanes && !InLaneCorridor(road, obs, manoeuvre_target_lane_))) &&
                RemainingMargin(obs, predicted) < 0.0) {
       // Not yet across and the gap is closing on the new predictions: give the change up.
-      manoeuvre_.reset();
-      ++aborts_;
-      log.decision = "aborted";
-      next_plan_s_ = t + 4.0 * options_.replan_period_s;  // let the situation settle before retrying
+      abort_change();
     } else {
       log.decision = "changing";
     }
@@ -208,6 +217,7 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
       const LaneChangePlan plan = plan_now(lane_, next_lane);
       if (plan.accepted() && plan.reference && plan.start_delay_s <= 0.5 * obs.period_s) {
         manoeuvre_.emplace(*plan.reference);
+        plan_shortfall_m_ = 0.0;
         manoeuvre_source_lane_ = lane_;
         manoeuvre_target_lane_ = next_lane;
         ++changes_started_;
@@ -248,10 +258,18 @@ double MpcController::RemainingMargin(const EgoObservation& obs, const std::vect
 double MpcController::LaneReach(double ego_width_m) const { return 0.5 * ego_width_m - options_.lane_overhang_m; }
 
 bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& obs, int lane) const {
-  const double half_free = 0.5 * road.lane_width_m() - LaneReach(obs.vehicle->geometry.width_m);
-  // No tolerance: a change completes only once the car is within the bounds it will keep, or
-  // the first solve of the new lane starts outside them (and moving out: infeasible; it was).
-  return std::abs(obs.ego.y_m - road.LaneCenterY(lane)) <= std::max(half_free, 0.0);
+  const double half_free = std::max(0.5 * road.lane_width_m() - LaneReach(obs.vehicle->geometry.width_m), 0.0);
+  // No tolerance, and room to stop the lateral motion: a change completes only once the car is
+  // within the bounds it will keep and can stay within them, or the first solve of the new lane
+  // starts outside them, or moving out faster than it can stop: infeasible (both happened).
+  // Room: y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn (0.4 rad/s rate limit).
+  const double offset = obs.ego.y_m - road.LaneCenterY(lane);
+  const VehicleState& e = obs.ego;
+  const double y_rate = e.vx_mps * std::sin(e.heading_rad) + e.vy_mps * std::cos(e.heading_rad);
+  const double a_lat = options_.mpc.max_lateral_accel_mps2;
+  const double stop_m = (std::isfinite(a_lat) ? y_rate * y_rate / (2.0 * a_lat) : 0.0) + 0.2 * std::abs(y_rate);
+  const double toward_edge = y_rate * offset >= 0.0 ? stop_m : 0.0;  // moving away from the centre
+  return std::abs(offset) + toward_edge <= half_free;
 }
 
 void MpcController::ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m) {
@@ -321,6 +339,11 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
     sol = mpc_->Solve(obs.time_s, mpc_->StateVector(obs.ego), obs.last_input, ref, log.predictions);
   }
   log.stats = sol.stats;
+  if (manoeuvre_ && sol.states.rows() > 0 && std::isfinite(sol.states(sol.states.rows() - 1, DynamicBicycle::kY))) {
+    const int last = static_cast<int>(sol.states.rows()) - 1;
+    const double toward_target = manoeuvre_target_lane_ > manoeuvre_source_lane_ ? 1.0 : -1.0;
+    plan_shortfall_m_ = toward_target * (manoeuvre_->Sample(sol.times_s(last)).y_m - sol.states(last, DynamicBicycle::kY));
+  }
   if (sol.times_s.size() > 1 && sol.states.rows() == sol.times_s.size()) {
     const Trajectory plan = PlanTrajectory(sol);
     if (plan.size() > 1) {

@@ -134,6 +134,17 @@ TEST_CASE("every MPC variant brakes behind the truck without collision", "[integ
   CHECK(oracle_first_brake <= cv_first_brake);
 }
 
+TEST_CASE("a lane change the MPC turns back from is aborted, not completed in a lane it is leaving", "[integration][closed_loop]") {
+  // Lane-change family member 22, CV-MPC: the target-lane leader brakes after the ego crossed the
+  // marking, and the MPC (full Gipps distance) heads back to lane 2. Completing the change there
+  // confined it to lane 3 while moving out of it at 2 m/s: 7 fallback steps (commit 36d681a).
+  const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
+  const VariantRun run = RunVariant(s, "cv", Options());
+  CHECK_FALSE(run.metrics.collision);
+  CHECK(run.metrics.fallbacks == 0);
+  CHECK(std::count_if(run.steps.begin(), run.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }) >= 1);
+}
+
 TEST_CASE("closed-loop results are deterministic for a seed", "[integration][closed_loop]") {
   const Scenario s = SampleScenario(ShortEmergencyBraking(), 7);
   const fs::path dir = fs::temp_directory_path() / "safelane-closed-loop-determinism";

@@ -422,3 +422,40 @@ TEST_CASE("the speed term tracks the speed along the road when asked", "[unit][c
     CHECK(p.Objective(w.data()) == Approx(s.weights.speed * (s.horizon_steps + 1) * (u - 30.0) * (u - 30.0)).epsilon(1e-12));
   }
 }
+
+TEST_CASE("the keep-out's Gipps distance reaches its floor smoothly and never below the exact one", "[unit][control]") {
+  // Follower ego behind a leader that drives 2 m/s faster: the exact distance is on its floor
+  // below about 3.4 m/s of ego speed and grows above (a kink there, on which Ipopt cycled).
+  const MpcScenario sc = NmpcDefaultScenario();
+  using P = MpcProblem<DynamicBicycle>;
+  MpcSettings s = sc.settings;
+  const double eps = s.safety.gipps_floor_smoothing_m;
+  REQUIRE(eps > 0.0);
+  P p(sc.dynamic, s, 0);
+  control_internal::ObstacleData d;
+  d.length_m = 4.5;
+  d.ego_follows = true;
+  const double le = s.ego_geometry.length_m;
+  double prev_slope = -1.0;
+  for (double v = 0.0; v <= 8.0; v += 0.05) {
+    const control_internal::ObstacleStage os{0.0, 0.0, v + 2.0, 1.0};
+    const Dual2<1> a = p.SemiAxisX(v, d, os);
+    const double exact = GippsSafeDistance(v, v + 2.0, le, d.length_m, s.safety.gipps);
+    INFO("v = " << v);
+    CHECK(a.v >= exact);
+    CHECK(a.v <= exact + 0.5 * eps + 1e-12);
+    CHECK(a.g[0] >= prev_slope - 1e-9);  // convex in v: the slope only grows
+    // ... and without a jump: the exact max's slope jumps by about 1.5 (tau + v / b) at the kink.
+    if (v > 0.0) CHECK(a.g[0] - prev_slope < 0.5);
+    prev_slope = a.g[0];
+  }
+  // Far from the kink it approaches the exact distance: 0.5 (sqrt(x^2 + eps^2) - x) <= eps^2 / (4 x)
+  // for x = exact - floor (12 m at 20 m/s: 0.02 m).
+  const control_internal::ObstacleStage fast{0.0, 0.0, 20.0, 1.0};
+  const double exact = GippsSafeDistance(20.0, 20.0, le, d.length_m, s.safety.gipps);
+  const double x = exact - (0.5 * (le + d.length_m) + s.safety.gipps.standstill_margin_m);
+  REQUIRE(x > 5.0);
+  const double excess = p.SemiAxisX(20.0, d, fast).v - exact;
+  CHECK(excess > 0.0);
+  CHECK(excess <= eps * eps / (4.0 * x));
+}

@@ -68,6 +68,10 @@ struct MpcSafetyOptions {
   Kind kind = Kind::kGipps;
   GippsParameters gipps;                ///< for kGipps
   double lateral_margin_m = 0.3;        ///< kGipps: b = (W_ego + W_obstacle) / 2 + margin (project choice)
+  /// kGipps: a reaches the Gipps distance's floor (L_l + L_f)/2 + d_0 smoothly over about this
+  /// width [m] (at most half of it above the exact distance); 0: the exact, kinked max, on which
+  /// Ipopt can cycle (project choice; docs/mpc.md).
+  double gipps_floor_smoothing_m = 1.0;
   int lateral_exponent = 4;             ///< p (even, 2..16): 4 keeps nearly the full Gipps gap while laterally overlapping
   /// kGipps: at a stage where the ego's Y bounds keep it from getting beside the obstacle
   /// (|Y - Y_o| < b everywhere between them: a car ahead in the lane the ego is confined to)

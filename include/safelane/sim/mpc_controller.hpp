@@ -114,7 +114,7 @@ class MpcController : public EgoController {
   void ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m);
   /// Distance from the car's centre to its allowed outer edge (half width less the overhang).
   double LaneReach(double ego_width_m) const;
-  /// Whether the car's centre is within `lane`'s corridor.
+  /// Whether the car's centre is within `lane`'s corridor and can stop its lateral motion there.
   bool InLaneCorridor(const Highway& road, const EgoObservation& obs, int lane) const;
 
   std::shared_ptr<const Predictor> predictor_;
@@ -125,6 +125,9 @@ class MpcController : public EgoController {
   double road_min_y_m_ = 0.0, road_max_y_m_ = 0.0;  ///< the road edges' bounds on the ego centre
   std::optional<LaneChangePlanner> planner_;
   std::optional<LaneChangeReference> manoeuvre_;  ///< the accepted lane change being driven
+  /// How far short of the path's end, toward the source lane, the last solve of the change
+  /// planned to end [m]; more than half a lane: the MPC turned back and the change is aborted.
+  double plan_shortfall_m_ = 0.0;
   int manoeuvre_source_lane_ = 0;
   int manoeuvre_target_lane_ = 0;
   int lane_ = 0;                  ///< the lane the ego is keeping (or leaving)
