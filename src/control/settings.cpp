@@ -114,7 +114,6 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   s.ego_geometry = v.geometry;
   s.rk4_substeps = 1;
   s.weights.terminal_factor = 1.0;
-  s.weights.speed_along_road = true;  // see MpcWeights: the body speed invites weaving behind a braking car
   s.max_steering_rad = 0.5;                             // far beyond highway use; the 1.066 rad lock is for parking
   s.max_steering_rate_radps = v.max_steering_rate_radps;  // 0.4 rad/s, CommonRoad vehicle 2
   s.min_accel_mps2 = -6.0;

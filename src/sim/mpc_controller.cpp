@@ -52,6 +52,11 @@ MpcSettings ClosedLoopMpcSettings() {
   // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
   // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
   s.ipopt.tol = 1e-4;
+  // The speed along the road in the cost (MpcWeights::speed_along_road): with the body speed a
+  // car braking behind a truck in its lane wove across the lane to keep v_x up while covering
+  // less road. Not in DynamicDefault: on the benchmark's lane change at 25 m/s it costs the cold
+  // and warm solves' tails (docs/mpc.md) and changes nothing that matters there.
+  s.weights.speed_along_road = true;
   // Ipopt's warm-start pushes off the bounds: 1e-9 instead of 1e-6. With 1e-6 the pushed slacks
   // and multipliers alone put the start above tol, so even an unchanged situation cost one
   // Ipopt iteration (4 ms); with 1e-9 such steps end at iteration 0 (docs/closed-loop.md,
