@@ -81,6 +81,12 @@ def plot_scenario(folder):
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for v in variants:
         ax.plot(data[v]["t_s"], data[v]["y_m"], color=COLOURS.get(v), label=LABELS.get(v, v))
+    # At least 2 m of y: an ego that keeps its lane would otherwise fill the plot with drift of
+    # micrometres on an axis scaled by 1e-5.
+    ys = [y for v in variants for y in finite(data[v]["y_m"]) if math.isfinite(y)]
+    if ys and max(ys) - min(ys) < 2.0:
+        mid = 0.5 * (max(ys) + min(ys))
+        ax.set_ylim(mid - 1.0, mid + 1.0)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("lateral position y [m]")
     ax.legend(fontsize=8)
