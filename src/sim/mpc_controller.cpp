@@ -264,10 +264,10 @@ double MpcController::LaneReach(double ego_width_m) const { return 0.5 * ego_wid
 
 bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& obs, int lane) const {
   const double half_free = std::max(0.5 * road.lane_width_m() - LaneReach(obs.vehicle->geometry.width_m), 0.0);
-  // No tolerance, and room to stop the lateral motion: a change completes only once the car is
-  // within the bounds it will keep and can stay within them, or the first solve of the new lane
-  // starts outside them, or moving out faster than it can stop: infeasible (both happened).
-  // Room: y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn (0.4 rad/s rate limit).
+  // A change completes only once the car is inside the bounds it will then keep and can stop
+  // its lateral motion there: otherwise the first solves of the new lane start outside them, or
+  // moving out faster than they allow, and are infeasible (both happened). Room to stop:
+  // y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn (0.4 rad/s rate limit).
   const double offset = obs.ego.y_m - road.LaneCenterY(lane);
   const VehicleState& e = obs.ego;
   const double y_rate = e.vx_mps * std::sin(e.heading_rad) + e.vy_mps * std::cos(e.heading_rad);
