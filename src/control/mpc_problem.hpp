@@ -485,10 +485,10 @@ class MpcProblem {
     const Dual2<1> unbounded = d.ego_follows
                                    ? GippsSafeDistanceUnbounded<Dual2<1>>(v, Dual2<1>(os.speed_mps), le, d.length_m, g)
                                    : GippsSafeDistanceUnbounded<Dual2<1>>(Dual2<1>(os.speed_mps), v, d.length_m, le, g);
-    const double floor_m = 0.5 * (le + d.length_m) + g.standstill_margin_m;
+    const double floor_m = GippsSafeDistanceFloor(le, d.length_m, g);  // symmetric in the two lengths
     const double eps = s_.safety.gipps_floor_smoothing_m;
+    if (eps == 0.0) return ValueOf(unbounded) > floor_m ? unbounded : Dual2<1>(floor_m);  // GippsSafeDistance
     const Dual2<1> x = unbounded - floor_m;
-    if (eps == 0.0) return ValueOf(x) > 0.0 ? unbounded : Dual2<1>(floor_m);
     const double r = std::sqrt(x.v * x.v + eps * eps);
     return floor_m + Chain(x, 0.5 * (x.v + r), 0.5 * (1.0 + x.v / r), 0.5 * eps * eps / (r * r * r));
   }
@@ -536,7 +536,6 @@ class MpcProblem {
     for (int i = 0; i < p; ++i) r *= x;
     return r;
   }
-
 
   SafetyDerivatives SafetyDerivs(const double* w, int k, int o) const {
     const ObstacleData& d = obstacles_[o];

@@ -115,7 +115,8 @@ TEST_CASE("every MPC variant brakes behind the truck without collision", "[integ
     // it: the centre stays within lane 2's corridor (half lane - half width + overhang) plus the
     // plant's allowed deviation from the plan.
     const MpcControllerOptions c;
-    const double corridor_m = 0.5 * Highway(s.road).lane_width_m() - 0.5 * VehicleGeometry{}.width_m + c.lane_overhang_m;
+    const double ego_width_m = VehicleParameters::Bmw320i().geometry.width_m;  // the scenario's ego ("bmw-320i")
+    const double corridor_m = 0.5 * Highway(s.road).lane_width_m() - 0.5 * ego_width_m + c.lane_overhang_m;
     double max_offset_m = 0.0;
     for (const StepRecord& r : run.steps) max_offset_m = std::max(max_offset_m, std::abs(r.ego.y_m));
     CHECK(max_offset_m <= corridor_m + MpcController::kLaneDeviationTolerance_m);

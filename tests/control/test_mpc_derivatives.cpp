@@ -453,7 +453,7 @@ TEST_CASE("the keep-out's Gipps distance reaches its floor smoothly and never be
   // for x = exact - floor (12 m at 20 m/s: 0.02 m).
   const control_internal::ObstacleStage fast{0.0, 0.0, 20.0, 1.0};
   const double exact = GippsSafeDistance(20.0, 20.0, le, d.length_m, s.safety.gipps);
-  const double x = exact - (0.5 * (le + d.length_m) + s.safety.gipps.standstill_margin_m);
+  const double x = exact - GippsSafeDistanceFloor(le, d.length_m, s.safety.gipps);
   REQUIRE(x > 5.0);
   const double excess = p.SemiAxisX(20.0, d, fast).v - exact;
   CHECK(excess > 0.0);

@@ -46,12 +46,17 @@ T GippsSafeDistanceUnbounded(const T& follower_speed_mps, const T& leader_speed_
          0.5 * (leader_length_m + follower_length_m) + p.standstill_margin_m;
 }
 
-/// Centre-to-centre safe distance, at least (L_l + L_f)/2 + d_0.
+/// The floor of the safe distance: bodies touching plus the standstill margin, (L_l + L_f)/2 + d_0.
+inline double GippsSafeDistanceFloor(double follower_length_m, double leader_length_m, const GippsParameters& p) {
+  return 0.5 * (leader_length_m + follower_length_m) + p.standstill_margin_m;
+}
+
+/// Centre-to-centre safe distance, at least GippsSafeDistanceFloor.
 template <typename T>
 T GippsSafeDistance(const T& follower_speed_mps, const T& leader_speed_mps, double follower_length_m,
                     double leader_length_m, const GippsParameters& p) {
   const T d = GippsSafeDistanceUnbounded(follower_speed_mps, leader_speed_mps, follower_length_m, leader_length_m, p);
-  const double floor_m = 0.5 * (leader_length_m + follower_length_m) + p.standstill_margin_m;
+  const double floor_m = GippsSafeDistanceFloor(follower_length_m, leader_length_m, p);
   return ValueOf(d) > floor_m ? d : T(floor_m);
 }
 
