@@ -62,6 +62,7 @@ nlohmann::json ToJson(const MpcRunSummary& r) {
           {"statuses", statuses},
           {"iterations_median", r.iterations_median},
           {"iterations_max", r.iterations_max},
+          {"iterations_total", r.iterations_total},
           {"iterations_first", r.iterations_first},
           {"objective", r.objective},
           {"solve_ms", {{"median", r.solve_ms_median}, {"p90", r.solve_ms_p90}, {"p99", r.solve_ms_p99},
@@ -80,6 +81,7 @@ void Print(const std::string& name, const MpcBenchmarkCases& c) {
   for (const auto& [key, r] : runs) {
     std::cout << "  " << std::left << std::setw(17) << key << std::right << " solved " << r->solved << "/" << r->solves
               << "  iter med " << std::setw(4) << r->iterations_median << " max " << std::setw(4) << r->iterations_max
+              << " total " << std::setw(5) << r->iterations_total
               << "  J " << std::setprecision(8) << r->objective << std::fixed << std::setprecision(3) << "  ms med "
               << r->solve_ms_median << " p90 " << r->solve_ms_p90 << " p99 " << r->solve_ms_p99 << " max "
               << r->solve_ms_max << "  eval " << 100.0 * r->eval_fraction << " %  " << r->status << "\n"

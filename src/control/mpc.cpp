@@ -174,18 +174,35 @@ class MpcCore final : public NonlinearMpc::Impl {
 
     MpcSolution sol;
     SolveStats& st = sol.stats;
-    const bool rebuild = !problem_ || problem_->n_obstacles() != static_cast<int>(obstacles.size());
+    // The obstacles whose constraints can bind (MpcSafetyOptions::omit_unreachable_obstacles).
+    std::vector<VehicleTrack> kept;
+    const std::vector<VehicleTrack>* in_nlp = &obstacles;
+    if (s.safety.omit_unreachable_obstacles) {
+      const auto [min_y, max_y] = MpcYBounds(s, x_init(1));
+      for (const VehicleTrack& tr : obstacles)
+        if (KeepOutCanBind(s, t0_s, min_y, max_y, tr)) kept.push_back(tr);
+      in_nlp = &kept;
+    }
+    st.obstacles_in_nlp = static_cast<int>(in_nlp->size());
+    st.obstacles_omitted = static_cast<int>(obstacles.size() - in_nlp->size());
+    std::vector<int> ids;
+    for (const VehicleTrack& tr : *in_nlp) ids.push_back(tr.id);
+
+    const bool rebuild = !problem_ || problem_->n_obstacles() != static_cast<int>(in_nlp->size());
     if (rebuild) {
-      problem_ = std::make_shared<Problem>(model_, s, static_cast<int>(obstacles.size()));
+      problem_ = std::make_shared<Problem>(model_, s, static_cast<int>(in_nlp->size()));
       tnlp_ = new Tnlp(problem_);
       reoptimize_ok_ = false;
-      has_multipliers_ = false;
     }
+    // Multipliers carry over only to the same obstacles in the same order (the slack and
+    // keep-out rows are per obstacle); the primal start needs only the states and inputs.
+    if (ids != prev_ids_) has_multipliers_ = false;
+    prev_ids_ = ids;
     st.rebuilt = rebuild;
     Problem& p = *problem_;
     Tnlp& tnlp = *tnlp_;
     typename Problem::State x0 = x_init;
-    p.SetData(t0_s, x0, u_prev, reference, obstacles);
+    p.SetData(t0_s, x0, u_prev, reference, *in_nlp);
 
     // Attempts: with a previous solution, first the shifted primal-dual point (if enabled; a
     // limited number of iterations, since near newly active constraints it can wander off),
@@ -194,7 +211,9 @@ class MpcCore final : public NonlinearMpc::Impl {
       bool warm, mult;
     };
     std::vector<Attempt> attempts;
-    const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) == p.n();
+    // ShiftedStart reads only the states and inputs of the previous solution (their layout does
+    // not depend on the obstacles) and sets the slacks from the new constraints.
+    const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) >= p.n_base();
     if (can_warm && s.ipopt.warm_start_multipliers && has_multipliers_) attempts.push_back({true, true});
     if (can_warm) attempts.push_back({true, false});
     if (!can_warm) attempts.push_back({false, false});
@@ -274,7 +293,7 @@ class MpcCore final : public NonlinearMpc::Impl {
       has_prev_ = has_plan_ = has_multipliers_ = true;
       fallback_shifts_ = 0;
     } else {
-      if (has_plan_ && static_cast<int>(plan_.size()) == p.n() && fallback_shifts_ < std::min(s.max_shifted_plan_fallbacks, N - 1)) {
+      if (has_plan_ && static_cast<int>(plan_.size()) >= p.n_base() && fallback_shifts_ < std::min(s.max_shifted_plan_fallbacks, N - 1)) {
         plan.assign(p.n(), 0.0);
         p.ShiftedStart(plan_.data(), plan.data());
         plan_ = plan;
@@ -367,6 +386,7 @@ class MpcCore final : public NonlinearMpc::Impl {
   std::shared_ptr<Problem> problem_;
   Ipopt::SmartPtr<Tnlp> tnlp_;
   bool reoptimize_ok_ = false;
+  std::vector<int> prev_ids_;  ///< ids of the obstacles in the last NLP, in order
   bool has_prev_ = false, has_multipliers_ = false, has_plan_ = false;
   int fallback_shifts_ = 0;
   std::vector<double> prev_, prev_zl_, prev_zu_, prev_lambda_;  // next warm start

@@ -93,6 +93,39 @@ struct ObstacleData {
   std::vector<ObstacleStage> stages;  ///< k = 1..N at index k - 1
 };
 
+/// The Y bounds of a solve: the settings' bounds, widened to the initial Y when the car starts
+/// outside them (after a fallback, or a plant that drifted): it may not move further out, but
+/// the problem stays feasible instead of being infeasible at stage 0 for the rest of the episode.
+inline std::pair<double, double> MpcYBounds(const MpcSettings& s, double y_init_m) {
+  return {std::min(s.min_y_m, y_init_m), std::max(s.max_y_m, y_init_m)};
+}
+
+/// The lateral semi-axis b of the keep-out region against an obstacle of this width.
+inline double KeepOutSemiAxisY(const MpcSettings& s, double obstacle_width_m) {
+  return s.safety.kind == MpcSafetyOptions::Kind::kGipps
+             ? 0.5 * s.ego_geometry.width_m + 0.5 * obstacle_width_m + s.safety.lateral_margin_m
+             : s.safety.ellipse_semi_axis_y_m;
+}
+
+/// Whether the keep-out constraint against this track can bind at some stage k = 1..N of a
+/// solve at t0 with these Y bounds. It cannot when at every stage the obstacle is at least b
+/// away from the whole band [min_y, max_y]: then ((Y - Y_o) / b)^p >= 1 for every admissible
+/// Y, so g >= 1 whatever X (with lateral weight 1; the weight is 0 only where the obstacle
+/// cannot be got beside, i.e. nearer than b). Such an obstacle (a car two lanes away, or one in
+/// the next lane while the ego is confined to its own) changes neither the feasible set nor
+/// the optimum, only the size of every KKT system. The margin covers Ipopt's bound relaxation
+/// (bound_relax_factor, 1e-8 relative) with room to spare.
+inline bool KeepOutCanBind(const MpcSettings& s, double t0_s, double min_y_m, double max_y_m, const VehicleTrack& tr) {
+  constexpr double kMargin_m = 1e-3;
+  const double b = KeepOutSemiAxisY(s, tr.geometry.width_m);
+  for (int k = 1; k <= s.horizon_steps; ++k) {
+    const double y = tr.trajectory.Sample(t0_s + k * s.step_s).y_m;
+    const double gap_to_band = std::max({0.0, min_y_m - y, y - max_y_m});
+    if (gap_to_band < b + kMargin_m) return true;
+  }
+  return false;
+}
+
 template <typename Model>
 class MpcProblem {
  public:
@@ -141,6 +174,7 @@ class MpcProblem {
   }
 
   int n() const { return n_; }
+  int n_base() const { return n_base_; }  ///< states and inputs (the slacks follow)
   int m() const { return m_; }
   int nnz_jac() const { return static_cast<int>(jac_row_.size()); }
   int nnz_hess() const { return static_cast<int>(hess_row_.size()); }
@@ -169,15 +203,13 @@ class MpcProblem {
     x_init_ = x_init;
     u_prev_ << u_prev.steering_rad, u_prev.accel_mps2;
     for (int k = 0; k <= N_; ++k) ref_[k] = reference.Sample(t0_s + k * s_.step_s);
-    const double ego_half_w = 0.5 * s_.ego_geometry.width_m;
     const auto [min_y, max_y] = YBounds();
     for (int o = 0; o < n_obs_; ++o) {
       const VehicleTrack& tr = obstacles[o];
       ObstacleData& d = obstacles_[o];
       d.length_m = tr.geometry.length_m;
       d.width_m = tr.geometry.width_m;
-      d.semi_axis_y_m = gipps_ ? ego_half_w + 0.5 * tr.geometry.width_m + s_.safety.lateral_margin_m
-                               : s_.safety.ellipse_semi_axis_y_m;
+      d.semi_axis_y_m = KeepOutSemiAxisY(s_, tr.geometry.width_m);
       d.ego_follows = tr.trajectory.Sample(t0_s).x_m >= x_init(0);
       d.stages.resize(N_);
       for (int k = 1; k <= N_; ++k) {
@@ -195,12 +227,8 @@ class MpcProblem {
     derivs_valid_ = false;
   }
 
-  /// The bounds on Y of this solve. They widen to the initial position when the car starts
-  /// outside them (after a fallback, or a plant that drifted): it may not move further out, but
-  /// the problem stays feasible instead of being infeasible at stage 0 for the rest of the episode.
-  std::pair<double, double> YBounds() const {
-    return {std::min(s_.min_y_m, x_init_(1)), std::max(s_.max_y_m, x_init_(1))};
-  }
+  /// The bounds on Y of this solve (MpcYBounds).
+  std::pair<double, double> YBounds() const { return MpcYBounds(s_, x_init_(1)); }
 
   void Bounds(double* xl, double* xu, double* gl, double* gu) const {
     const double inf = 2e19;

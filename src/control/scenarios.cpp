@@ -114,6 +114,7 @@ MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
     ms.push_back(1e3 * s.wall_time_s);
     eval_ms.push_back(1e3 * s.eval_time_s);
     iters.push_back(s.iterations);
+    r.iterations_total += s.iterations;
     eval += s.eval_time_s;
     wall += s.wall_time_s;
     if (IsSolved(s.status))

@@ -257,6 +257,7 @@ void Fields(V& v, Ref<V, MpcSafetyOptions> s) {
   v("lateral_exponent", s.lateral_exponent);
   v("gipps_floor_smoothing_m", s.gipps_floor_smoothing_m);
   v("keep_behind_when_beside_unreachable", s.keep_behind_when_beside_unreachable);
+  v("omit_unreachable_obstacles", s.omit_unreachable_obstacles);
   v("ellipse_semi_axis_x_m", s.ellipse_semi_axis_x_m);
   v("ellipse_semi_axis_y_m", s.ellipse_semi_axis_y_m);
   v("soft", s.soft);

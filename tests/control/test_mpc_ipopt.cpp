@@ -1,7 +1,8 @@
 // The MPC with Ipopt: the reference problem's iterations and objective, Ipopt's own
 // derivative checker (and that it catches a wrong Hessian), constraint satisfaction of
 // solutions, soft constraints in an infeasible case, the fallback on a forced failure,
-// warm versus cold closed loops, a change of obstacle set, and the thread guard.
+// warm versus cold closed loops, a change of obstacle set, obstacles left out because they
+// cannot bind, and the thread guard.
 #include <IpIpoptApplication.hpp>
 #include <catch2/catch.hpp>
 #include <cstdio>
@@ -314,6 +315,77 @@ TEST_CASE("a change of obstacle set between steps rebuilds the NLP and still war
   CHECK(b.stats.warm_started);  // the shifted x, u are still used (slacks and multipliers are not)
   const MpcSolution c = mpc->Solve(0.1, x1, u0, *sc.reference, fewer);
   CHECK_FALSE(c.stats.rebuilt);
+}
+
+TEST_CASE("with soft constraints too, a new obstacle count keeps the shifted states as the start", "[integration][control]") {
+  // The slacks (one per obstacle and stage) change with the count; states and inputs do not.
+  const MpcScenario sc = DefaultScenarioUntimed();
+  auto mpc = MakeMpc(sc);
+  const MpcSolution a = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles);
+  REQUIRE(IsSolved(a.stats.status));
+  REQUIRE(sc.obstacles.size() >= 2);
+  std::vector<VehicleTrack> fewer(sc.obstacles.begin(), sc.obstacles.end() - 1);
+  const Eigen::VectorXd x1 = a.states.row(1).transpose();
+  const ControlInput u0{a.inputs(0, 0), a.inputs(0, 1)};
+  const MpcSolution b = mpc->Solve(sc.t0_s + sc.settings.step_s, x1, u0, *sc.reference, fewer);
+  CHECK(IsSolved(b.stats.status));
+  CHECK(b.stats.rebuilt);
+  CHECK(b.stats.warm_started);
+  CHECK_FALSE(b.stats.multipliers_warm_started);  // the rows they belonged to are gone
+}
+
+TEST_CASE("KeepOutCanBind: an obstacle at least b from the whole Y band at every stage cannot bind", "[unit][control]") {
+  using control_internal::KeepOutCanBind;
+  using control_internal::KeepOutSemiAxisY;
+  const MpcSettings s = NmpcDefaultScenario().settings;
+  const VehicleGeometry car;
+  const double b = KeepOutSemiAxisY(s, car.width_m);
+  CHECK(b == Approx(0.5 * s.ego_geometry.width_m + 0.5 * car.width_m + s.safety.lateral_margin_m));
+  const double lo = -1.2, hi = 1.2;
+  // Closed form: g >= 1 for every admissible Y iff the distance to the band is >= b.
+  CHECK_FALSE(KeepOutCanBind(s, 0.0, lo, hi, ConstantSpeedTrack(1, 10.0, hi + b + 0.01, 25.0, car)));
+  CHECK_FALSE(KeepOutCanBind(s, 0.0, lo, hi, ConstantSpeedTrack(1, 10.0, lo - b - 0.01, 25.0, car)));
+  CHECK(KeepOutCanBind(s, 0.0, lo, hi, ConstantSpeedTrack(1, 10.0, hi + b - 0.01, 25.0, car)));
+  CHECK(KeepOutCanBind(s, 0.0, lo, hi, ConstantSpeedTrack(1, 10.0, 0.0, 25.0, car)));  // in the band
+  // A car that comes toward the band only at the end of the horizon can bind.
+  const double T = s.horizon_steps * s.step_s;
+  Trajectory drifting;
+  drifting.Append({0.0, 10.0, hi + b + 2.0, 0.0, 25.0});
+  drifting.Append({T - s.step_s, 10.0 + 25.0 * (T - s.step_s), hi + b + 2.0, 0.0, 25.0});
+  drifting.Append({T, 10.0 + 25.0 * T, hi + b - 0.5, 0.0, 25.0});
+  CHECK(KeepOutCanBind(s, 0.0, lo, hi, VehicleTrack{2, car, drifting}));
+  // A wider obstacle has a wider keep-out region.
+  VehicleGeometry truck = car;
+  truck.width_m = 2.5;
+  CHECK(KeepOutCanBind(s, 0.0, lo, hi, ConstantSpeedTrack(3, 10.0, hi + b + 0.01, 25.0, truck)));
+}
+
+TEST_CASE("leaving out obstacles that cannot bind changes neither the plan nor its cost", "[integration][control]") {
+  // The default problem plus a car two lanes to the left of the road's band: its keep-out
+  // constraint holds for every admissible Y, so the NLP without it has the same optimum.
+  MpcScenario sc = DefaultScenarioUntimed();
+  const double b = control_internal::KeepOutSemiAxisY(sc.settings, VehicleGeometry{}.width_m);
+  sc.obstacles.push_back(ConstantSpeedTrack(99, 5.0, sc.settings.max_y_m + b + 0.5, 24.0));
+  MpcScenario all = sc;
+  all.settings.safety.omit_unreachable_obstacles = false;
+  auto omit = MakeMpc(sc);
+  auto keep = MakeMpc(all);
+  const MpcSolution a = omit->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  const MpcSolution c = keep->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  REQUIRE(IsSolved(a.stats.status));
+  REQUIRE(IsSolved(c.stats.status));
+  CHECK(a.stats.obstacles_omitted == 1);
+  CHECK(a.stats.obstacles_in_nlp == static_cast<int>(sc.obstacles.size()) - 1);
+  CHECK(c.stats.obstacles_omitted == 0);
+  // Both converge to Ipopt's tol (1e-6) on the same optimum along different barrier paths
+  // (measured: 2.5e-6 m apart); 1e-4 leaves a factor of 40 for other compilers and BLAS.
+  constexpr double kSameOptimum_m = 1e-4;
+  CHECK((a.states - c.states).cwiseAbs().maxCoeff() < kSameOptimum_m);
+  CHECK((a.inputs - c.inputs).cwiseAbs().maxCoeff() < kSameOptimum_m);
+  // The costs differ by the extra obstacle's slack penalty only: at an interior-point solution
+  // each of its N slacks sits near mu (~1e-8), times rho_1 = 1e3.
+  const double slack_cost_bound = sc.settings.horizon_steps * sc.settings.safety.l1_penalty * 1e-7;
+  CHECK(std::abs(a.stats.cost - c.stats.cost) < slack_cost_bound);
 }
 
 TEST_CASE("the controller refuses use from another thread", "[integration][control]") {

@@ -79,6 +79,11 @@ struct MpcSafetyOptions {
   /// sliding toward a bound whenever the slack is active, which cannot make the car safe; it
   /// made a car braking behind a truck weave across its lane (docs/closed-loop.md).
   bool keep_behind_when_beside_unreachable = true;
+  /// Leave out of the NLP every obstacle whose keep-out constraint cannot bind within the Y
+  /// bounds of the solve (at least b from the whole band at every stage: a car two lanes away,
+  /// or in the next lane while the ego is confined to its own). Exact: the feasible set and the
+  /// optimum are the same; every KKT system is smaller. SolveStats::obstacles_omitted counts them.
+  bool omit_unreachable_obstacles = true;
   double ellipse_semi_axis_x_m = 6.0;   ///< kEllipse: a
   double ellipse_semi_axis_y_m = 2.2;   ///< kEllipse: b
   bool soft = true;                     ///< slacks with an L1 + quadratic penalty (false: hard constraints)
@@ -208,6 +213,8 @@ struct SolveStats {
   bool multipliers_warm_started = false; ///< ... with its multipliers
   int attempts = 0;                      ///< Ipopt runs in this solve (a failed primal-dual warm start is retried)
   bool rebuilt = false;                 ///< the NLP structure was (re)built (first solve, new obstacle count)
+  int obstacles_in_nlp = 0;             ///< obstacles with keep-out constraints in this solve
+  int obstacles_omitted = 0;            ///< obstacles given whose constraints cannot bind (MpcSafetyOptions::omit_unreachable_obstacles)
   MpcFallback fallback = MpcFallback::kNone;
   std::string message;                  ///< what happened, in words
 };

@@ -64,6 +64,7 @@ struct MpcRunSummary {
   std::string status;                  ///< "solved" when all solved, else the first failure's status
   double iterations_median = 0.0;
   double iterations_max = 0.0;
+  int iterations_total = 0;            ///< over all solves: the run's work, free of the machine's timing noise
   double objective = 0.0;              ///< of the first solve (cold: the t0 = 0 solve)
   int iterations_first = 0;
   double solve_ms_median = 0.0, solve_ms_p90 = 0.0, solve_ms_p99 = 0.0, solve_ms_max = 0.0, solve_ms_min = 0.0;

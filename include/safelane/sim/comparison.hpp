@@ -46,6 +46,8 @@ struct StepRecord {
   int iterations = 0;
   int attempts = 0;        ///< Ipopt runs of the solve (a failed primal-dual warm start is retried)
   std::string last_start;  ///< how the last attempt started: primal-dual, primal or cold
+  int obstacles_in_nlp = 0;   ///< predicted vehicles with keep-out constraints in the solve
+  int obstacles_omitted = 0;  ///< predicted vehicles whose constraints could not bind (left out)
   std::string mpc_status;
   std::string fallback;
   std::string decision;
