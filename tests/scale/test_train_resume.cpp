@@ -2,7 +2,8 @@
 // callback throws, as a kill would stop it) and resumed from its last checkpoint gives weights
 // bit-identical to an uninterrupted run with the same seed, for every network kind (for the
 // intention model also across its two training stages). Small networks on a strided part of
-// the shared NGSIM subset ($SAFELANE_SHARED_DATA, which .ci/run sets; the test fails when unset).
+// the shared NGSIM subset ($SAFELANE_SHARED_DATA, which .ci/run sets; unset, as in a user's clone,
+// the tests are skipped with a message, as the other NGSIM tests; set but missing data fails).
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
@@ -18,10 +19,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const Dataset& Data() {
+bool HaveSharedData() {
   const char* env = std::getenv("SAFELANE_SHARED_DATA");
-  REQUIRE(env != nullptr);  // the NGSIM subset: set SAFELANE_SHARED_DATA=../shared/data
-  static const Dataset d = LoadDataset(std::string(env) + "/ngsim-us101-subset/tracks");
+  return env && *env;
+}
+#define SKIP_WITHOUT_SHARED_DATA()                                                                     \
+  if (!HaveSharedData()) {                                                                             \
+    WARN("SAFELANE_SHARED_DATA is not set: skipping the training-resume test (set it to ../shared/data)"); \
+    return;                                                                                            \
+  }
+
+const Dataset& Data() {
+  static const Dataset d = LoadDataset(std::string(std::getenv("SAFELANE_SHARED_DATA")) + "/ngsim-us101-subset/tracks");
   return d;
 }
 
@@ -59,6 +68,7 @@ nlohmann::json History(const PredictionModel& m) {
 }  // namespace
 
 TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights", "[integration][scale]") {
+  SKIP_WITHOUT_SHARED_DATA();
   const ModelKind kind = GENERATE(ModelKind::kNio, ModelKind::kLstm, ModelKind::kIntention);
   // intention: 2 stages x 3 epochs; stop in the classifier stage, at the stage boundary, or in the
   // trajectory stage. The others: stop in epoch 2 or 3.
@@ -99,6 +109,7 @@ TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights",
 }
 
 TEST_CASE("the resume comparison sees a checkpoint that lost its batch-order state", "[integration][scale]") {
+  SKIP_WITHOUT_SHARED_DATA();
   // The check above can fail: resuming with the RNG state of the checkpoint replaced (as a
   // resume that re-seeded the batch order would do) gives different weights.
   const fs::path dir = fs::temp_directory_path() / "safelane-test-train-resume-negative";
