@@ -174,14 +174,19 @@ class MpcCore final : public NonlinearMpc::Impl {
 
     MpcSolution sol;
     SolveStats& st = sol.stats;
-    // The obstacles whose constraints can bind (MpcSafetyOptions::omit_unreachable_obstacles).
+    // The obstacles whose constraints can bind (MpcSafetyOptions::omit_unreachable_obstacles);
+    // the tracks are copied only when some are left out.
     std::vector<VehicleTrack> kept;
     const std::vector<VehicleTrack>* in_nlp = &obstacles;
     if (s.safety.omit_unreachable_obstacles) {
       const auto [min_y, max_y] = MpcYBounds(s, x_init(1));
-      for (const VehicleTrack& tr : obstacles)
-        if (KeepOutCanBind(s, t0_s, min_y, max_y, tr)) kept.push_back(tr);
-      in_nlp = &kept;
+      std::vector<bool> binds(obstacles.size());
+      for (std::size_t i = 0; i < obstacles.size(); ++i) binds[i] = KeepOutCanBind(s, t0_s, min_y, max_y, obstacles[i]);
+      if (std::find(binds.begin(), binds.end(), false) != binds.end()) {
+        for (std::size_t i = 0; i < obstacles.size(); ++i)
+          if (binds[i]) kept.push_back(obstacles[i]);
+        in_nlp = &kept;
+      }
     }
     st.obstacles_in_nlp = static_cast<int>(in_nlp->size());
     st.obstacles_omitted = static_cast<int>(obstacles.size() - in_nlp->size());
