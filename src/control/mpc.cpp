@@ -123,6 +123,7 @@ class MpcCore final : public NonlinearMpc::Impl {
     SetNumeric(app, "tol", o.tol);
     SetNumeric(app, "acceptable_tol", o.acceptable_tol);
     SetInteger(app, "acceptable_iter", o.acceptable_iter);
+    SetNumeric(app, "acceptable_constr_viol_tol", o.acceptable_constr_viol_tol);
     SetInteger(app, "max_iter", o.max_iter);
     SetString(app, "mu_strategy", o.mu_strategy);
     SetInteger(app, "mumps_mem_percent", o.mumps_mem_percent);

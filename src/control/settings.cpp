@@ -36,6 +36,7 @@ void IpoptSettings::Validate(const std::string& prefix) const {
   detail::RequirePositive(tol, prefix + ".tol");
   detail::RequirePositive(acceptable_tol, prefix + ".acceptable_tol");
   if (acceptable_iter < 0) throw InvalidParameter(prefix + ".acceptable_iter", "must be >= 0");
+  detail::RequirePositive(acceptable_constr_viol_tol, prefix + ".acceptable_constr_viol_tol");
   if (max_iter < 0) throw InvalidParameter(prefix + ".max_iter", "must be >= 0");
   detail::RequirePositive(max_wall_time_s, prefix + ".max_wall_time_s");
   if (mu_strategy != "monotone" && mu_strategy != "adaptive")

@@ -269,6 +269,7 @@ void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("tol", s.tol);
   v("acceptable_tol", s.acceptable_tol);
   v("acceptable_iter", s.acceptable_iter);
+  v("acceptable_constr_viol_tol", s.acceptable_constr_viol_tol);
   v("max_iter", s.max_iter);
   v("max_wall_time_s", s.max_wall_time_s);
   v("mu_strategy", s.mu_strategy);

@@ -52,6 +52,18 @@ MpcSettings ClosedLoopMpcSettings() {
   // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
   // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
   s.ipopt.tol = 1e-4;
+  // Stop at the first "acceptable" iterate: optimality to 1e-3 (Ipopt's scaled error) and
+  // complementarity to Ipopt's 1e-2, but the constraints (the plan's own dynamics, the bounds,
+  // the keep-out rows with their slacks) to the same 1e-4 as a converged solve, so the plan is
+  // as feasible as before and only slightly less optimal. A real-time controller gains more
+  // from the iterations saved than it loses to the last digits of the optimum: 27 % fewer
+  // Ipopt iterations over the base scenarios' eight runs (2949 instead of 4062), and in 20
+  // emergency-braking members no NIO-MPC fallback step instead of 5 (the hardest braking
+  // steps now end at an acceptable point instead of the iteration limit), the risk figures
+  // unchanged (docs/closed-loop.md, "Speed").
+  s.ipopt.acceptable_iter = 1;
+  s.ipopt.acceptable_tol = 1e-3;
+  s.ipopt.acceptable_constr_viol_tol = 1e-4;
   // The speed along the road in the cost (MpcWeights::speed_along_road): with the body speed a
   // car braking behind a truck in its lane wove across the lane to keep v_x up while covering
   // less road. Not in DynamicDefault: on the benchmark's lane change at 25 m/s it costs the cold

@@ -440,3 +440,33 @@ TEST_CASE("cold solves converge at low speed with the MPC's prediction model", "
     }
   }
 }
+
+TEST_CASE("an acceptable stop still meets acceptable_constr_viol_tol (the closed loop's early termination)", "[integration][control]") {
+  // Every optimality test loosened so that only the constraint tolerance decides when an
+  // iterate is acceptable. The warm start comes from a plan the car has drifted 0.3 m off
+  // (x_0 moved, x_1 not): the start violates its first dynamics constraint by about that much.
+  const MpcScenario sc = DefaultScenarioUntimed();
+  constexpr double kDrift_m = 0.3;
+  constexpr double kViolTol = 1e-4;  // the closed loop's (ClosedLoopMpcSettings)
+  for (const double viol_tol : {kViolTol, 1e10}) {
+    MpcSettings s = sc.settings;
+    s.ipopt.acceptable_iter = 1;
+    s.ipopt.acceptable_tol = 1e10;
+    s.ipopt.numeric_options = {{"acceptable_compl_inf_tol", 1e10}, {"acceptable_dual_inf_tol", 1e10}};
+    s.ipopt.acceptable_constr_viol_tol = viol_tol;
+    auto mpc = MakeMpc(sc, s);
+    const MpcSolution first = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+    REQUIRE(IsSolved(first.stats.status));
+    Eigen::VectorXd x1 = first.states.row(1).transpose();
+    x1(1) += kDrift_m;
+    const MpcSolution next = mpc->Solve(sc.t0_s + sc.settings.step_s, x1, ControlInput{first.inputs(0, 0), first.inputs(0, 1)},
+                                        *sc.reference, sc.obstacles, MpcStart::kWarm);
+    INFO("acceptable_constr_viol_tol = " << viol_tol << ": " << next.stats.message);
+    REQUIRE(IsSolved(next.stats.status));
+    CHECK(next.stats.status == MpcStatus::kSolvedAcceptable);
+    if (viol_tol == kViolTol)
+      CHECK(next.stats.max_constraint_violation <= kViolTol);
+    else  // accepted at once: the drift is still in the plan, so the tolerance is what held it
+      CHECK(next.stats.max_constraint_violation > 0.1 * kDrift_m);
+  }
+}

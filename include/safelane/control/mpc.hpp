@@ -97,6 +97,9 @@ struct IpoptSettings {
   double tol = 1e-6;                    ///< Ipopt's tol (the reference problem's)
   double acceptable_tol = 1e-6;         ///< Ipopt's default
   int acceptable_iter = 15;             ///< Ipopt's default
+  /// Largest constraint violation of an acceptable point (Ipopt's acceptable_constr_viol_tol;
+  /// its default 1e-2 would accept a plan off its own dynamics by a centimetre)
+  double acceptable_constr_viol_tol = 1e-2;
   int max_iter = 3000;                  ///< Ipopt's default; a controller may lower it
   /// Wall-clock limit per solve, checked by the adapter after every Ipopt iteration (Ipopt
   /// 3.11's own max_cpu_time counts from the first solve of an application, so it cannot be

@@ -29,9 +29,10 @@ namespace safelane {
 
 /// MpcSettings::DynamicDefault with the CPU-time limit lifted (iteration limit kept: the
 /// closed loop's results must not depend on the machine's load), the whole iteration budget
-/// for the primal-dual warm start (warm_start_max_iter = max_iter), tol = 1e-4, warm-start
-/// pushes off the bounds of 1e-9 instead of 1e-6 and the speed along the road in the cost (the
-/// definition says why).
+/// for the primal-dual warm start (warm_start_max_iter = max_iter), tol = 1e-4, termination at
+/// the first acceptable iterate (optimality 1e-3, constraints 1e-4), warm-start pushes off the
+/// bounds of 1e-9 instead of 1e-6 and the speed along the road in the cost (the definition
+/// says why).
 MpcSettings ClosedLoopMpcSettings();
 
 struct MpcControllerOptions {
