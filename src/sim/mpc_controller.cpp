@@ -57,10 +57,11 @@ MpcSettings ClosedLoopMpcSettings() {
   // the keep-out rows with their slacks) to the same 1e-4 as a converged solve, so the plan is
   // as feasible as before and only slightly less optimal. A real-time controller gains more
   // from the iterations saved than it loses to the last digits of the optimum: 27 % fewer
-  // Ipopt iterations over the base scenarios' eight runs (2949 instead of 4062), and in 20
+  // Ipopt iterations over the base scenarios' eight runs (2954 instead of 4062), and in 20
   // emergency-braking members no NIO-MPC fallback step instead of 5 (the hardest braking
   // steps now end at an acceptable point instead of the iteration limit), the risk figures
-  // unchanged (docs/closed-loop.md, "Speed").
+  // unchanged (docs/mpc.md, "Solving, warm starts, fallbacks"; the 200-episode runs in
+  // docs/closed-loop.md).
   s.ipopt.acceptable_iter = 1;
   s.ipopt.acceptable_tol = 1e-3;
   s.ipopt.acceptable_constr_viol_tol = 1e-4;
