@@ -282,25 +282,35 @@ bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& ob
   // moving out faster than they allow, and are infeasible (both happened). Room to stop:
   // y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn (0.4 rad/s rate limit).
   const double offset = obs.ego.y_m - road.LaneCenterY(lane);
+  const double stop_m = std::abs(LateralStopY(obs) - obs.ego.y_m);
+  const double toward_edge = (LateralStopY(obs) - obs.ego.y_m) * offset >= 0.0 ? stop_m : 0.0;  // moving away from the centre
+  return std::abs(offset) + toward_edge <= half_free;
+}
+
+double MpcController::LateralStopY(const EgoObservation& obs) const {
   const VehicleState& e = obs.ego;
   const double y_rate = e.vx_mps * std::sin(e.heading_rad) + e.vy_mps * std::cos(e.heading_rad);
   const double a_lat = options_.mpc.max_lateral_accel_mps2;
   const double stop_m = (std::isfinite(a_lat) ? y_rate * y_rate / (2.0 * a_lat) : 0.0) + 0.2 * std::abs(y_rate);
-  const double toward_edge = y_rate * offset >= 0.0 ? stop_m : 0.0;  // moving away from the centre
-  return std::abs(offset) + toward_edge <= half_free;
+  return e.y_m + std::copysign(stop_m, y_rate);
 }
 
-void MpcController::ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m) {
+void MpcController::ConfineToLanes(const Highway& road, const EgoObservation& obs) {
   // The lanes the decision layer gives the car (the kept lane; source and target during a
   // change) and those its body is already in beyond the overhang and a tolerance for the
   // plant's deviation from the plan: a car across a marking (after an aborted change, or a
   // change the MPC held back from) may go either way, but a car in its lane cannot swerve into
-  // the next one on the MPC's own initiative.
+  // the next one on the MPC's own initiative. "Already in" counts the body from where it is to
+  // where it can stop its lateral motion: a change aborted while the car moves toward the
+  // target lane at 1 m/s otherwise confined it to the source lane, whose bound it could no
+  // longer keep (an infeasible solve and a fallback step in 9 of 200 lane-change episodes).
+  const double ego_width_m = obs.vehicle->geometry.width_m;
+  const double y_lo = std::min(obs.ego.y_m, LateralStopY(obs)), y_hi = std::max(obs.ego.y_m, LateralStopY(obs));
   const double reach = LaneReach(ego_width_m);
   const double inset = options_.lane_overhang_m + kLaneDeviationTolerance_m;
   const auto lane_at = [&](double y) { return std::clamp(road.LaneAt(y), 1, road.lane_count()); };
-  const int body_right = lane_at(std::min(ego_y_m, ego_y_m - 0.5 * ego_width_m + inset));
-  const int body_left = lane_at(std::max(ego_y_m, ego_y_m + 0.5 * ego_width_m - inset));
+  const int body_right = lane_at(std::min(y_lo, y_lo - 0.5 * ego_width_m + inset));
+  const int body_left = lane_at(std::max(y_hi, y_hi + 0.5 * ego_width_m - inset));
   const int target = manoeuvre_ ? manoeuvre_target_lane_ : lane_;
   const int a = std::min({lane_, target, body_right});
   const int b = std::max({lane_, target, body_left});
@@ -346,7 +356,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   log.ego = obs.ego;
   log.predictions = Predict(obs, times, log);
   Decide(obs, log.predictions, log);
-  if (options_.confine_to_lanes) ConfineToLanes(road, obs.ego.y_m, obs.vehicle->geometry.width_m);
+  if (options_.confine_to_lanes) ConfineToLanes(road, obs);
 
   MpcSolution sol;
   if (manoeuvre_) {

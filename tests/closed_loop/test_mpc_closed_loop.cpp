@@ -146,6 +146,21 @@ TEST_CASE("a lane change the MPC turns back from is aborted, not completed in a 
   CHECK(std::count_if(run.steps.begin(), run.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }) >= 1);
 }
 
+TEST_CASE("a change aborted while the car moves toward the target lane keeps a feasible corridor", "[integration][closed_loop]") {
+  // Lane-change family member 19, LSTM-MPC: the change is aborted at 4.2 s with the car 1.47 m
+  // left of lane 2's centre and moving left at about 1 m/s. A corridor of lane 2 alone (its
+  // centre bound 1.28 m) could not be kept with that lateral speed: Ipopt reported the solve
+  // infeasible and the shifted plan served that step. The corridor now counts the lanes the
+  // body reaches before it can stop its lateral motion.
+  const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 19);
+  ComparisonOptions o = Options();
+  o.models = "sim";  // the Monte-Carlo runs' networks (also shipped)
+  const VariantRun run = RunVariant(s, "lstm", o);
+  CHECK_FALSE(run.metrics.collision);
+  CHECK(std::count_if(run.steps.begin(), run.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }) >= 1);
+  CHECK(run.metrics.fallbacks == 0);
+}
+
 TEST_CASE("closed-loop results are deterministic for a seed", "[integration][closed_loop]") {
   const Scenario s = SampleScenario(ShortEmergencyBraking(), 7);
   const fs::path dir = fs::temp_directory_path() / "safelane-closed-loop-determinism";

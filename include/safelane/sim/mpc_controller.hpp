@@ -113,7 +113,10 @@ class MpcController : public EgoController {
   /// the predicted vehicles it overlaps laterally; +inf when none.
   double RemainingMargin(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted) const;
   /// Sets the MPC's Y bounds for this step (options_.confine_to_lanes).
-  void ConfineToLanes(const Highway& road, double ego_y_m, double ego_width_m);
+  void ConfineToLanes(const Highway& road, const EgoObservation& obs);
+  /// Where the car's centre would come to rest laterally: Y plus the signed distance it needs
+  /// to stop its lateral motion (y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn).
+  double LateralStopY(const EgoObservation& obs) const;
   /// Distance from the car's centre to its allowed outer edge (half width less the overhang).
   double LaneReach(double ego_width_m) const;
   /// Whether the car's centre is within `lane`'s corridor and can stop its lateral motion there.
