@@ -282,8 +282,8 @@ bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& ob
   // moving out faster than they allow, and are infeasible (both happened). Room to stop:
   // y'^2 / (2 a_y,max) plus 0.2 s at y' for the steering to turn (0.4 rad/s rate limit).
   const double offset = obs.ego.y_m - road.LaneCenterY(lane);
-  const double stop_m = std::abs(LateralStopY(obs) - obs.ego.y_m);
-  const double toward_edge = (LateralStopY(obs) - obs.ego.y_m) * offset >= 0.0 ? stop_m : 0.0;  // moving away from the centre
+  const double stop_m = LateralStopY(obs) - obs.ego.y_m;  // signed
+  const double toward_edge = stop_m * offset >= 0.0 ? std::abs(stop_m) : 0.0;  // moving away from the centre
   return std::abs(offset) + toward_edge <= half_free;
 }
 
@@ -305,7 +305,8 @@ void MpcController::ConfineToLanes(const Highway& road, const EgoObservation& ob
   // target lane at 1 m/s otherwise confined it to the source lane, whose bound it could no
   // longer keep (an infeasible solve and a fallback step in 9 of 200 lane-change episodes).
   const double ego_width_m = obs.vehicle->geometry.width_m;
-  const double y_lo = std::min(obs.ego.y_m, LateralStopY(obs)), y_hi = std::max(obs.ego.y_m, LateralStopY(obs));
+  const double y_stop = LateralStopY(obs);
+  const double y_lo = std::min(obs.ego.y_m, y_stop), y_hi = std::max(obs.ego.y_m, y_stop);
   const double reach = LaneReach(ego_width_m);
   const double inset = options_.lane_overhang_m + kLaneDeviationTolerance_m;
   const auto lane_at = [&](double y) { return std::clamp(road.LaneAt(y), 1, road.lane_count()); };

@@ -8,14 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+
+#include "support/shared_data.hpp"
 #include <string>
 
 namespace {
-std::string SubsetDir() {
-  const char* env = std::getenv("SAFELANE_SHARED_DATA");
-  if (!env || !*env) return "";
-  return std::string(env) + "/ngsim-us101-subset";
-}
 int Run(const std::string& args) {
   const std::string cmd = std::string(SAFELANE_ANALYSIS_CLI) + " " + args + " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
@@ -31,11 +28,7 @@ constexpr double kTrackabilityTarget_m = 0.2;
 }  // namespace
 
 TEST_CASE("analyze lane-changes on four subset tracks writes the documented result", "[integration][analysis]") {
-  const std::string data = SubsetDir();
-  if (data.empty()) {
-    WARN("SAFELANE_SHARED_DATA is not set: skipping the NGSIM subset test (set it to ../shared/data)");
-    return;
-  }
+  SAFELANE_REQUIRE_SHARED_SUBSET(data, "");
   REQUIRE(std::filesystem::is_directory(data + "/tracks"));
   const auto dir = TempDir("lc");
   const std::string json = (dir / "lc.json").string();

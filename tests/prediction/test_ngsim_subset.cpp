@@ -9,24 +9,11 @@
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/evaluation.hpp"
 #include "safelane/prediction/predictors.hpp"
+#include "support/shared_data.hpp"
 
 using namespace safelane;
 
 namespace {
-// nullopt-like: empty string = skip
-std::string SubsetDir() {
-  const char* env = std::getenv("SAFELANE_SHARED_DATA");
-  if (!env || !*env) return "";
-  return std::string(env) + "/ngsim-us101-subset/tracks";
-}
-#define REQUIRE_SHARED_DATA(dir)                                                                      \
-  const std::string dir = SubsetDir();                                                                \
-  if (dir.empty()) {                                                                                  \
-    WARN("SAFELANE_SHARED_DATA is not set: skipping the NGSIM subset test (set it to ../shared/data)"); \
-    return;                                                                                           \
-  }                                                                                                   \
-  REQUIRE(std::filesystem::is_directory(dir))
-
 const Dataset& Data(const std::string& dir) {
   static const Dataset d = LoadDataset(dir);
   return d;
@@ -34,7 +21,7 @@ const Dataset& Data(const std::string& dir) {
 }  // namespace
 
 TEST_CASE("NGSIM subset: 296 tracks, lane changes, windows, split", "[integration][prediction]") {
-  REQUIRE_SHARED_DATA(dir);
+  SAFELANE_REQUIRE_SHARED_SUBSET(dir, "/tracks");
   const Dataset& d = Data(dir);
   CHECK(d.tracks.size() == 296);
   long left = 0, right = 0, rows = 0;
@@ -58,7 +45,7 @@ TEST_CASE("NGSIM subset: 296 tracks, lane changes, windows, split", "[integratio
 }
 
 TEST_CASE("Shipped models load by name and beat constant velocity on the test split", "[integration][prediction]") {
-  REQUIRE_SHARED_DATA(dir);
+  SAFELANE_REQUIRE_SHARED_SUBSET(dir, "/tracks");
   const Dataset& d = Data(dir);
   const auto cv = Evaluate(ConstantVelocityPredictor(), d, static_cast<int>(Split::kTest));
   for (const char* name : {"lstm-ngsim", "nio-ngsim", "intention-ngsim"}) {

@@ -13,24 +13,15 @@
 
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/training.hpp"
+#include "support/shared_data.hpp"
 
 using namespace safelane;
 namespace fs = std::filesystem;
 
 namespace {
 
-bool HaveSharedData() {
-  const char* env = std::getenv("SAFELANE_SHARED_DATA");
-  return env && *env;
-}
-#define SKIP_WITHOUT_SHARED_DATA()                                                                     \
-  if (!HaveSharedData()) {                                                                             \
-    WARN("SAFELANE_SHARED_DATA is not set: skipping the training-resume test (set it to ../shared/data)"); \
-    return;                                                                                            \
-  }
-
-const Dataset& Data() {
-  static const Dataset d = LoadDataset(std::string(std::getenv("SAFELANE_SHARED_DATA")) + "/ngsim-us101-subset/tracks");
+const Dataset& Data(const std::string& tracks_dir) {
+  static const Dataset d = LoadDataset(tracks_dir);
   return d;
 }
 
@@ -68,7 +59,7 @@ nlohmann::json History(const PredictionModel& m) {
 }  // namespace
 
 TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights", "[integration][scale]") {
-  SKIP_WITHOUT_SHARED_DATA();
+  SAFELANE_REQUIRE_SHARED_SUBSET(tracks, "/tracks");
   const ModelKind kind = GENERATE(ModelKind::kNio, ModelKind::kLstm, ModelKind::kIntention);
   // intention: 2 stages x 3 epochs; stop in the classifier stage, at the stage boundary, or in the
   // trajectory stage. The others: stop in epoch 2 or 3.
@@ -79,7 +70,7 @@ TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights",
   fs::create_directories(dir);
   const std::string checkpoint = (dir / "ckpt.json").string();
 
-  PredictionModel whole = TrainModel(Data(), Options(kind, ""));
+  PredictionModel whole = TrainModel(Data(tracks), Options(kind, ""));
 
   int epochs_done = 0;
   bool stopped = false;
@@ -90,12 +81,12 @@ TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights",
       throw Interrupted{};
     }
   };
-  CHECK_THROWS_AS(TrainModel(Data(), Options(kind, checkpoint), stop), Interrupted);
+  CHECK_THROWS_AS(TrainModel(Data(tracks), Options(kind, checkpoint), stop), Interrupted);
   REQUIRE(stopped);
   REQUIRE(fs::exists(checkpoint));
   TrainOptions again = Options(kind, checkpoint);
   again.resume = true;
-  PredictionModel resumed = TrainModel(Data(), again);
+  PredictionModel resumed = TrainModel(Data(tracks), again);
 
   const auto a = Weights(whole), b = Weights(resumed);
   REQUIRE(a.size() == b.size());
@@ -109,20 +100,20 @@ TEST_CASE("training interrupted mid-epoch resumes to the uninterrupted weights",
 }
 
 TEST_CASE("the resume comparison sees a checkpoint that lost its batch-order state", "[integration][scale]") {
-  SKIP_WITHOUT_SHARED_DATA();
+  SAFELANE_REQUIRE_SHARED_SUBSET(tracks, "/tracks");
   // The check above can fail: resuming with the RNG state of the checkpoint replaced (as a
   // resume that re-seeded the batch order would do) gives different weights.
   const fs::path dir = fs::temp_directory_path() / "safelane-test-train-resume-negative";
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string checkpoint = (dir / "ckpt.json").string();
-  PredictionModel whole = TrainModel(Data(), Options(ModelKind::kNio, ""));
+  PredictionModel whole = TrainModel(Data(tracks), Options(ModelKind::kNio, ""));
   int epochs_done = 0;
   const ProgressCallback stop = [&](const TrainProgress& p) {
     if (p.epoch_done) ++epochs_done;
     else if (epochs_done == 1 && p.batch > 1) throw Interrupted{};
   };
-  CHECK_THROWS_AS(TrainModel(Data(), Options(ModelKind::kNio, checkpoint), stop), Interrupted);
+  CHECK_THROWS_AS(TrainModel(Data(tracks), Options(ModelKind::kNio, checkpoint), stop), Interrupted);
   nlohmann::json c;
   {
     std::ifstream in(checkpoint);
@@ -132,7 +123,7 @@ TEST_CASE("the resume comparison sees a checkpoint that lost its batch-order sta
   { std::ofstream(checkpoint) << c.dump(); }
   TrainOptions again = Options(ModelKind::kNio, checkpoint);
   again.resume = true;
-  PredictionModel resumed = TrainModel(Data(), again);
+  PredictionModel resumed = TrainModel(Data(tracks), again);
   const auto a = Weights(whole), b = Weights(resumed);
   bool all_equal = true;
   for (std::size_t k = 0; k < a.size(); ++k) all_equal = all_equal && (a[k].array() == b[k].array()).all();
