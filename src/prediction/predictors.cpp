@@ -125,22 +125,35 @@ void NetworkPredictor::Run(const PredictionScene& scene, const std::vector<std::
 
 namespace {
 // The network's 5 s at 5 Hz as a trajectory (present first), sampled at the requested times.
+// The network gives positions only; velocity (speed and heading) and acceleration are their
+// second-order finite differences: central inside, one-sided three-point at the end, so that
+// both are exact on constant-acceleration motion. The two-point difference (p_k - p_k-1) / T
+// is the speed at k - 1/2: a vehicle forecast to brake at 6 m/s^2 then got a speed 0.6 m/s too
+// high, and the MPC's Gipps distance of a leader (which falls with v_l^2 / 2 b) 1.8 m too short.
 VehicleTrack ToTrack(const AgentHistory& a, const TrajectoryPoint& p0, const Eigen::Matrix2Xd& pos, double period_s,
                      const std::vector<double>& times_s) {
-  std::vector<TrajectoryPoint> pts;
-  pts.reserve(pos.cols() + 1);
-  pts.push_back(p0);
-  for (Eigen::Index k = 0; k < pos.cols(); ++k) {
-    TrajectoryPoint p;
-    p.t_s = p0.t_s + (k + 1) * period_s;
-    p.x_m = pos(0, k);
-    p.y_m = pos(1, k);
-    const double dx = p.x_m - pts.back().x_m, dy = p.y_m - pts.back().y_m;
-    p.speed_mps = std::hypot(dx, dy) / period_s;
-    p.heading_rad = std::hypot(dx, dy) > 1e-6 ? std::atan2(dy, dx) : pts.back().heading_rad;
-    p.accel_mps2 = (p.speed_mps - pts.back().speed_mps) / period_s;
-    pts.push_back(p);
+  const Eigen::Index n = pos.cols();
+  Eigen::Matrix2Xd p(2, n + 1);  // the present, then the forecast
+  p.col(0) << p0.x_m, p0.y_m;
+  p.rightCols(n) = pos;
+  std::vector<TrajectoryPoint> pts(n + 1);
+  pts[0] = p0;  // the observed present keeps its measured speed, heading and acceleration
+  const auto rate = [&](auto value, Eigen::Index k) -> decltype(value(k)) {  // d value / dt at point k >= 1
+    if (k < n) return (value(k + 1) - value(k - 1)) / (2.0 * period_s);
+    if (n >= 2) return (3.0 * value(k) - 4.0 * value(k - 1) + value(k - 2)) / (2.0 * period_s);
+    return (value(k) - value(k - 1)) / period_s;
+  };
+  for (Eigen::Index k = 1; k <= n; ++k) {
+    const Eigen::Vector2d vel = rate([&](Eigen::Index j) -> Eigen::Vector2d { return p.col(j); }, k);
+    TrajectoryPoint& q = pts[k];
+    q.t_s = p0.t_s + k * period_s;
+    q.x_m = p(0, k);
+    q.y_m = p(1, k);
+    q.speed_mps = vel.norm();
+    q.heading_rad = vel.norm() * period_s > 1e-6 ? std::atan2(vel.y(), vel.x()) : pts[k - 1].heading_rad;
   }
+  for (Eigen::Index k = 1; k <= n; ++k)
+    pts[k].accel_mps2 = rate([&](Eigen::Index j) { return pts[j].speed_mps; }, k);
   const Trajectory path(std::move(pts));
   VehicleTrack out;
   out.id = a.id;

@@ -115,6 +115,37 @@ TEST_CASE("Predictor contract: bad index, empty history and unordered times thro
   CHECK_THROWS(MakePredictor("no-such-model"));
 }
 
+TEST_CASE("A network's forecast gets exact speed and acceleration on constant deceleration", "[unit][prediction]") {
+  // The NIO's output bias (zero weights) is the residual of a car braking at 3 m/s^2 from 20 m/s
+  // along heading 0.1 rad: the forecast positions are those of exact constant deceleration,
+  // and the speeds and accelerations the predictor derives from them must be too (the two-point
+  // difference gave the speed half a period late: 0.3 m/s too high).
+  PredictionModel m = ZeroResidualModel(ModelKind::kNio);
+  const double v0 = 20.0, decel = 3.0, heading = 0.1, period = m.architecture.period_s;
+  const int steps = m.architecture.future_steps;
+  for (auto* p : m.networks.Parameters())
+    if (p->name == "nio.output.b")
+      for (int k = 0; k < steps; ++k) {
+        const double tau = (k + 1) * period, back = -0.5 * decel * tau * tau;
+        p->value(2 * k, 0) = static_cast<float>(back * std::cos(heading));
+        p->value(2 * k + 1, 0) = static_cast<float>(back * std::sin(heading));
+      }
+  const NetworkPredictor net(std::move(m));
+  const PredictionScene s = Scene(Motion(v0, -decel, heading, 0.2, 16, 2.0), 2.0);
+  const std::vector<double> times = Grid(2.0, period, steps);  // the forecast's own points, the last one included
+  const VehicleTrack t = net.Predict(s, 0, times);
+  constexpr double kFloatRate = 1e-3;  // float residuals (< 40 m, ~3e-6 m rounding) differenced over 0.4 s, twice for accel
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const double tau = times[k] - 2.0;
+    INFO("t = " << times[k]);
+    CHECK(t.trajectory[k].x_m == Approx(10.0 + (v0 * tau - 0.5 * decel * tau * tau) * std::cos(heading)).margin(kFloatNet));
+    CHECK(t.trajectory[k].speed_mps == Approx(v0 - decel * tau).margin(kFloatRate));
+    CHECK(t.trajectory[k].heading_rad == Approx(heading).margin(1e-3));
+    // At and beyond its last point a Trajectory extrapolates at constant velocity (accel 0).
+    if (k + 1 < times.size()) CHECK(t.trajectory[k].accel_mps2 == Approx(-decel).margin(kFloatRate));
+  }
+}
+
 TEST_CASE("Network predictors with a zero output layer answer constant velocity", "[unit][prediction]") {
   for (ModelKind kind : {ModelKind::kNio, ModelKind::kLstm, ModelKind::kIntention}) {
     INFO("model " << ToString(kind));
