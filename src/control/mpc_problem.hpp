@@ -223,8 +223,13 @@ class MpcProblem {
   }
 
   void Invalidate() {
+    // A point whose derivatives came with its values but were never asked for was a trial point
+    // the line search rejected: expect the next ones to be rejected too.
+    if (derivs_with_values_ && !derivs_asked_) derivs_with_values_next_ = false;
     values_valid_ = false;
     derivs_valid_ = false;
+    derivs_with_values_ = false;
+    derivs_asked_ = false;
   }
 
   /// The bounds on Y of this solve (MpcYBounds).
@@ -370,6 +375,15 @@ class MpcProblem {
 
   // ---- constraints ---------------------------------------------------------------------
   void Constraints(const double* w, double* g) {
+    // The second-order pass gives the values as well, so at a point Ipopt will differentiate
+    // (an accepted trial point) the separate double pass is wasted: about a third of the
+    // evaluation time of a warm solve whose every step is accepted. At a rejected trial point
+    // the second-order pass is the waste (several times the double pass), so the values come
+    // with the derivatives only while the line search accepts its first trials.
+    if (!values_valid_ && derivs_with_values_next_) {
+      EnsureDerivatives(w);
+      derivs_with_values_ = true;
+    }
     EnsureValues(w);
     for (int i = 0; i < kNx; ++i) g[i] = w[i] - x_init_(i);
     for (int k = 0; k < N_; ++k)
@@ -387,7 +401,7 @@ class MpcProblem {
   }
 
   void Jacobian(const double* w, double* v) {
-    EnsureDerivatives(w);
+    AskDerivatives(w);
     int e = 0;
     for (int i = 0; i < kNx; ++i) v[e++] = 1.0;
     for (int k = 0; k < N_; ++k)
@@ -420,7 +434,7 @@ class MpcProblem {
     for (int e = 0; e < nnz; ++e) v[e] = obj_factor * hess_cost_[e];
     if (along_road_) AddSpeedCostHessian(w, obj_factor, v);
     if (lambda == nullptr) return;
-    EnsureDerivatives(w);
+    AskDerivatives(w);
     for (int k = 0; k < N_; ++k) {
       // The stage's weighted second derivatives are summed in a local block first and
       // scattered once (kHess entries per stage, not kHess per constraint row).
@@ -612,6 +626,14 @@ class MpcProblem {
   void StageInputs(const double* w, int k, State& x, Input& u) const {
     for (int i = 0; i < kNx; ++i) x(i) = w[StateIndex(k, i)];
     for (int j = 0; j < kNu; ++j) u(j) = w[InputIndex(k, j)];
+  }
+
+  /// Derivatives Ipopt asks for: the point was accepted. Values computed alone before (a
+  /// rejected trial predicted) mean the next trial is predicted accepted again.
+  void AskDerivatives(const double* w) {
+    if (values_valid_ && !derivs_valid_) derivs_with_values_next_ = true;
+    derivs_asked_ = true;
+    EnsureDerivatives(w);
   }
 
   void EnsureValues(const double* w) {
@@ -876,6 +898,9 @@ class MpcProblem {
   long stage_passes_ = 0;
 
   bool values_valid_ = false, derivs_valid_ = false;
+  bool derivs_with_values_ = false;      ///< this point's derivatives were made with its values (Constraints)
+  bool derivs_asked_ = false;            ///< Ipopt asked for this point's derivatives
+  bool derivs_with_values_next_ = true;  ///< make the next new point's derivatives with its values
   std::vector<State> phi_;
   std::vector<Eigen::Matrix<double, kNx, kNr>> phi_grad_;
   std::vector<Eigen::Matrix<double, D2::kHess, kNx>> phi_hess_;  // column i: packed Hessian of output i

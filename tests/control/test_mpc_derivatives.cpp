@@ -369,6 +369,42 @@ TEST_CASE("stage passes are reused only where a stage's speeds and inputs are un
   }
 }
 
+TEST_CASE("constraint values come with the derivatives while trial points are accepted, alone after a rejection", "[unit][control][derivatives]") {
+  const MpcScenario sc = NmpcDefaultScenario();
+  const MpcSettings s = AllConstraintsOn(sc.settings, 6);
+  Fixture<DynamicBicycle> f(sc.dynamic, s, sc, kSeed + 7);
+  using P = MpcProblem<DynamicBicycle>;
+  const int N = s.horizon_steps;
+  std::vector<double> trial = f.w;
+  for (int k = 0; k < N; ++k) trial[P::InputIndex(k, 1)] += 0.05;
+  std::vector<double> g_with(f.p.m()), g_alone(f.p.m());
+  // A new problem expects its points to be accepted: the values come from the second-order pass.
+  f.p.Invalidate();
+  f.p.Constraints(f.w.data(), g_with.data());
+  CHECK(f.p.stage_passes() == N);
+  // That point was never differentiated (a rejected trial): the next values come alone...
+  f.p.Invalidate();
+  f.p.Constraints(trial.data(), g_alone.data());
+  CHECK(f.p.stage_passes() == N);
+  f.p.Invalidate();
+  f.p.Constraints(f.w.data(), g_alone.data());
+  CHECK(f.p.stage_passes() == N);
+  // ... and equal those of the second-order pass to rounding (positions of ~100 m: a few ulps).
+  const double scale = Eigen::Map<Eigen::VectorXd>(g_with.data(), f.p.m()).cwiseAbs().maxCoeff();
+  const Eigen::VectorXd diff = Eigen::Map<Eigen::VectorXd>(g_with.data(), f.p.m()) - Eigen::Map<Eigen::VectorXd>(g_alone.data(), f.p.m());
+  CHECK(diff.cwiseAbs().maxCoeff() <= 1e-13 * std::max(1.0, scale));
+  // Derivatives asked at a point valued alone (an accepted trial): from now on values and
+  // derivatives come together again, and no extra pass is made for the derivatives themselves.
+  std::vector<double> v(f.p.nnz_jac());
+  f.p.Jacobian(f.w.data(), v.data());  // the same point: the cached passes of w serve
+  const long before = f.p.stage_passes();
+  f.p.Invalidate();
+  f.p.Constraints(trial.data(), g_with.data());
+  CHECK(f.p.stage_passes() == before + N);
+  f.p.Jacobian(trial.data(), v.data());
+  CHECK(f.p.stage_passes() == before + N);
+}
+
 TEST_CASE("keep-out: the lateral term is dropped only where the Y bounds keep the ego from getting beside", "[unit][control]") {
   // Default scenario: a truck ahead in lane 2 (y = 0), two cars in lane 3 (y = 3.75). Confined
   // to lane 2 (|Y| <= 1.15) the ego can never be beside the truck (b = 0.9 + 1.275 + 0.3 m),
