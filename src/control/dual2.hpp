@@ -176,6 +176,11 @@ struct UnivariateChain<control_internal::Dual2<N>> {
     return Chain(a, f, df, d2f);
   }
 };
+/// Dual2 is the constant 0 when its value, gradient and Hessian all are.
+template <int N>
+struct ConstantZeroTest<control_internal::Dual2<N>> {
+  static bool Test(const control_internal::Dual2<N>& a) { return a.v == 0.0 && a.IsConstant(); }
+};
 }  // namespace safelane
 
 namespace Eigen {

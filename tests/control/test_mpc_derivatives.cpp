@@ -163,6 +163,39 @@ TEST_CASE("Dual2 matches closed-form first and second derivatives", "[unit][cont
   CHECK(f.Hessian(1, 1) == Approx(fbb).epsilon(kRoundingTolerance));
 }
 
+TEST_CASE("the dynamic bicycle skips the rotation at a constant heading 0 with the same result bit for bit", "[unit][control][derivatives]") {
+  using D = Dual2<5>;
+  const DynamicBicycle model(VehicleParameters::Bmw320i(), DynamicBicycleOptions());
+  DynamicBicycle::State<D> x;
+  DynamicBicycle::Input<D> u;
+  x(DynamicBicycle::kX) = D(0.0);
+  x(DynamicBicycle::kY) = D(0.0);
+  x(DynamicBicycle::kPsi) = D(0.0);  // as the MPC's derivative pass starts every step
+  x(DynamicBicycle::kVx) = D::Variable(22.0, 0);
+  x(DynamicBicycle::kVy) = D::Variable(0.4, 1);
+  x(DynamicBicycle::kR) = D::Variable(0.05, 2);
+  u(DynamicBicycle::kSteering) = D::Variable(0.02, 3);
+  u(DynamicBicycle::kAccel) = D::Variable(-1.0, 4);
+  CHECK(IsConstantZero(x(DynamicBicycle::kPsi)));
+  CHECK(!IsConstantZero(x(DynamicBicycle::kVx)));
+  CHECK(!IsConstantZero(D::Variable(0.0, 2)));  // value 0 but a variable
+  const auto dx = model.Derivative(x, u);
+  const D& psi = x(DynamicBicycle::kPsi);
+  const D& vx = x(DynamicBicycle::kVx);
+  const D& vy = x(DynamicBicycle::kVy);
+  const D rotated_x = vx * cos(psi) - vy * sin(psi), rotated_y = vx * sin(psi) + vy * cos(psi);
+  CHECK(dx(DynamicBicycle::kX).v == rotated_x.v);
+  CHECK(dx(DynamicBicycle::kY).v == rotated_y.v);
+  for (int i = 0; i < 5; ++i) {
+    CHECK(dx(DynamicBicycle::kX).g[i] == rotated_x.g[i]);
+    CHECK(dx(DynamicBicycle::kY).g[i] == rotated_y.g[i]);
+  }
+  for (int i = 0; i < D::kHess; ++i) {
+    CHECK(dx(DynamicBicycle::kX).h[i] == rotated_x.h[i]);
+    CHECK(dx(DynamicBicycle::kY).h[i] == rotated_y.h[i]);
+  }
+}
+
 TEST_CASE("the Magic Formula and Atan in one chain-rule step equal their elementary steps on Dual2", "[unit][control][derivatives]") {
   // The closed-form F, F', F'' of MagicFormulaWithDerivatives, applied by Dual2 in one step,
   // against the formula evaluated operation by operation on Dual2 (the path double and

@@ -23,7 +23,10 @@ double WorstJacobianError(const Model& model, const Eigen::VectorXd& x, const Ei
   const Linearization<Model> lin = Linearize(model, typename Model::template State<double>(x),
                                              typename Model::template Input<double>(u));
   Eigen::VectorXd xu(nx + nu);
-  xu << x, u;
+  // Element by element: GCC 12 warns falsely (-Wstringop-overread/-overflow) on the vectorised
+  // block copies here.
+  for (int i = 0; i < nx; ++i) xu(i) = x(i);
+  for (int j = 0; j < nu; ++j) xu(nx + j) = u(j);
   const Eigen::MatrixXd numeric = CentralDifferenceJacobian(
       [&](const Eigen::VectorXd& z) -> Eigen::VectorXd {
         return model.template Derivative<double>(typename Model::template State<double>(z.head(nx)),

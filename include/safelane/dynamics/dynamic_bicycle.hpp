@@ -60,9 +60,16 @@ class DynamicBicycle {
     if (ValueOf(vx) <= 0.0 && ValueOf(accel) < 0.0) accel = T(0.0);
 
     State<T> dx;
-    const T cos_psi = cos(psi), sin_psi = sin(psi);
-    dx(kX) = vx * cos_psi - vy * sin_psi;
-    dx(kY) = vx * sin_psi + vy * cos_psi;
+    if (IsConstantZero(psi)) {
+      // Heading exactly 0: no rotation (the MPC's derivative pass starts every step there, and
+      // on its AD scalar the rotation is a third of this function). The same result bit for bit.
+      dx(kX) = vx;
+      dx(kY) = vy;
+    } else {
+      const T cos_psi = cos(psi), sin_psi = sin(psi);
+      dx(kX) = vx * cos_psi - vy * sin_psi;
+      dx(kY) = vx * sin_psi + vy * cos_psi;
+    }
     dx(kPsi) = r;
 
     // The blend weight; above the blend (the usual case) a constant 1 without AD operations.

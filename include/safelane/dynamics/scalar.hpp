@@ -21,6 +21,24 @@ struct UnivariateChain {
   static constexpr bool kAvailable = false;
 };
 
+/// Whether a scalar is the constant 0 (value and every derivative) cheaply enough to test in a
+/// model's hot path. A model may then skip operations whose result it knows exactly (cos 0 = 1,
+/// sin 0 = 0): the same answer bit for bit, fewer operations. Specialised by the second-order
+/// AD type of the MPC, whose derivative pass starts every step at heading 0 (control/dual2.hpp);
+/// other AD types answer false (never skip).
+template <typename T>
+struct ConstantZeroTest {
+  static bool Test(const T&) { return false; }
+};
+template <>
+struct ConstantZeroTest<double> {
+  static bool Test(double x) { return x == 0.0; }
+};
+template <typename T>
+bool IsConstantZero(const T& x) {
+  return ConstantZeroTest<T>::Test(x);
+}
+
 template <typename T>
 T Atan(const T& x) {
   using std::atan2;
