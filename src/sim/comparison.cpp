@@ -155,6 +155,7 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     s.attempts = l.stats.attempts;
     s.obstacles_in_nlp = l.stats.obstacles_in_nlp;
     s.obstacles_omitted = l.stats.obstacles_omitted;
+    s.reference_speed_mps = l.reference_speed_mps;
     s.last_start = l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
     s.mpc_status = ToString(l.stats.status);
     s.fallback = ToString(l.stats.fallback);
@@ -287,16 +288,16 @@ void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const
   WriteFileAtomically(dir + "/timeseries.csv", [&](std::ostream& os) {
     os << "t_s,x_m,y_m,heading_rad,vx_mps,vy_mps,lane,steering_rad,accel_mps2,rai_gap_actual,rai_gap_predicted,"
           "rai_field_actual,rai_field_predicted,relevant_id,gap_m,ttc_s,solve_ms,iterations,mpc_status,fallback,"
-          "decision,prediction_ade_m,attempts,last_start,obstacles_in_nlp,obstacles_omitted\n";
+          "decision,prediction_ade_m,attempts,last_start,obstacles_in_nlp,obstacles_omitted,reference_speed_mps\n";
     char buf[640];
     for (const StepRecord& s : run.steps) {
       std::snprintf(buf, sizeof buf,
-                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d\n",
+                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d,%.6g\n",
                     s.t_s, s.ego.x_m, s.ego.y_m, s.ego.heading_rad, s.ego.vx_mps, s.ego.vy_mps, s.lane,
                     s.command.steering_rad, s.command.accel_mps2, s.rai_gap_actual, s.rai_gap_predicted,
                     s.rai_field_actual, s.rai_field_predicted, s.relevant_id, s.gap_m, s.ttc_s, s.solve_ms,
                     s.iterations, s.mpc_status.c_str(), s.fallback.c_str(), s.decision.c_str(), s.prediction_ade_m, s.attempts, s.last_start.c_str(),
-                    s.obstacles_in_nlp, s.obstacles_omitted);
+                    s.obstacles_in_nlp, s.obstacles_omitted, s.reference_speed_mps);
       os << buf;
     }
   });

@@ -321,6 +321,9 @@ void Fields(V& v, Ref<V, MpcControllerOptions> s) {
   v("max_plausible_speed_mps", s.max_plausible_speed_mps);
   v("confine_to_lanes", s.confine_to_lanes);
   v("lane_overhang_m", s.lane_overhang_m);
+  v("follow_leader", s.follow_leader);
+  v("follow_gap_closing_time_s", s.follow_gap_closing_time_s);
+  v("follow_time_margin_s", s.follow_time_margin_s);
 }
 template <typename V>
 void Fields(V& v, Ref<V, ObserverOptions> s) {

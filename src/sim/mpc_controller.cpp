@@ -92,6 +92,24 @@ void MpcControllerOptions::Validate(const std::string& prefix) const {
   detail::RequirePositive(abort_check_step_s, prefix + ".abort_check_step_s");
   detail::RequirePositive(max_plausible_speed_mps, prefix + ".max_plausible_speed_mps");
   detail::RequireInRange(lane_overhang_m, 0.0, 2.0, prefix + ".lane_overhang_m");
+  detail::RequirePositive(follow_gap_closing_time_s, prefix + ".follow_gap_closing_time_s");
+  detail::RequireInRange(follow_time_margin_s, 0.0, 5.0, prefix + ".follow_time_margin_s");
+}
+
+double FollowingSpeed(double t_s, const VehicleState& ego, const VehicleGeometry& ego_geometry, double desired_speed_mps,
+                      const std::vector<VehicleTrack>& predicted, const Highway& road, int lane_lo, int lane_hi,
+                      const SafeDistanceModel& model, double closing_time_s, double time_margin_s) {
+  const double v = ego.speed_mps();
+  double v_ref = desired_speed_mps;
+  for (const VehicleTrack& o : predicted) {
+    const TrajectoryPoint p = o.trajectory.Sample(t_s);
+    const int lane = road.LaneAt(p.y_m);
+    if (p.x_m <= ego.x_m || lane < lane_lo || lane > lane_hi) continue;
+    const double surplus_m = (p.x_m - ego.x_m) - model.Distance(v, p.speed_mps, ego_geometry.length_m, o.geometry.length_m) -
+                             time_margin_s * v;
+    v_ref = std::min(v_ref, p.speed_mps + surplus_m / closing_time_s);
+  }
+  return std::max(v_ref, 0.0);
 }
 
 MpcController::MpcController(std::shared_ptr<const Predictor> predictor, const MpcControllerOptions& options)
@@ -359,12 +377,22 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   Decide(obs, log.predictions, log);
   if (options_.confine_to_lanes) ConfineToLanes(road, obs);
 
+  // Car following in the lanes the MPC may use: the kept lane, or source and target of a change.
+  log.reference_speed_mps = obs.desired_speed_mps;
+  if (options_.follow_leader) {
+    const int lo = manoeuvre_ ? std::min(manoeuvre_source_lane_, manoeuvre_target_lane_) : lane_;
+    const int hi = manoeuvre_ ? std::max(manoeuvre_source_lane_, manoeuvre_target_lane_) : lane_;
+    log.reference_speed_mps = FollowingSpeed(obs.time_s, obs.ego, obs.vehicle->geometry, obs.desired_speed_mps, log.predictions,
+                                             road, lo, hi, planner_->safe_distance_model(),
+                                             options_.follow_gap_closing_time_s, options_.follow_time_margin_s);
+  }
+
   MpcSolution sol;
   if (manoeuvre_) {
-    const CubicLaneChangeReference ref(*manoeuvre_, obs.desired_speed_mps);
+    const CubicLaneChangeReference ref(*manoeuvre_, log.reference_speed_mps);
     sol = mpc_->Solve(obs.time_s, mpc_->StateVector(obs.ego), obs.last_input, ref, log.predictions);
   } else {
-    const ConstantLaneReference ref(road.LaneCenterY(lane_), obs.desired_speed_mps);
+    const ConstantLaneReference ref(road.LaneCenterY(lane_), log.reference_speed_mps);
     sol = mpc_->Solve(obs.time_s, mpc_->StateVector(obs.ego), obs.last_input, ref, log.predictions);
   }
   log.stats = sol.stats;

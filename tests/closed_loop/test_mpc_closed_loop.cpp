@@ -139,8 +139,12 @@ TEST_CASE("a lane change the MPC turns back from is aborted, not completed in a 
   // Lane-change family member 22, CV-MPC: the target-lane leader brakes after the ego crossed the
   // marking, and the MPC (full Gipps distance) heads back to lane 2. Completing the change there
   // confined it to lane 3 while moving out of it at 2 m/s: 7 fallback steps (commit 36d681a).
+  // Without car following, as found: with it the reference slows for that leader during the
+  // change and the MPC does not turn back.
   const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
-  const VariantRun run = RunVariant(s, "cv", Options());
+  ComparisonOptions o = Options();
+  o.controller.follow_leader = false;
+  const VariantRun run = RunVariant(s, "cv", o);
   CHECK_FALSE(run.metrics.collision);
   CHECK(run.metrics.fallbacks == 0);
   CHECK(std::count_if(run.steps.begin(), run.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }) >= 1);
@@ -198,4 +202,35 @@ TEST_CASE("unknown variants and model sets are rejected by name", "[integration]
   ComparisonOptions o;
   o.models = "imagenet";
   CHECK_THROWS_WITH(o.Validate(), Catch::Contains("comparison.models"));
+}
+
+TEST_CASE("a car following a truck rests at the safe distance instead of pressing against it", "[integration][closed_loop]") {
+  // Emergency-braking member 14, NIO-MPC, before the truck brakes (the first 14 s): with the
+  // desired speed as its reference the plan pushes against the keep-behind constraint at the
+  // horizon's end, touching it at the stages where the network's forecast wiggles, and a step
+  // costs 10 Ipopt iterations at a forecast refresh and 5 between (commit ec64407). With the
+  // following speed the constraint rests inactive: the steps end in a few iterations, and the
+  // gap kept is at least as long.
+  const Scenario s = SampleScenario(BuiltinScenario("emergency-braking"), 14);
+  ComparisonOptions o = Options();
+  o.models = "sim";
+  auto calm = [&](bool follow) {
+    o.controller.follow_leader = follow;
+    const VariantRun run = RunVariant(s, "nio", o);
+    std::vector<int> iterations;
+    double min_gap = 1e9;
+    for (const StepRecord& r : run.steps)
+      if (r.t_s < 14.0) {
+        iterations.push_back(r.iterations);
+        min_gap = std::min(min_gap, r.gap_m);
+      }
+    std::sort(iterations.begin(), iterations.end());
+    return std::make_pair(iterations[iterations.size() / 2], min_gap);
+  };
+  const auto [pressing_iterations, pressing_gap] = calm(false);
+  const auto [resting_iterations, resting_gap] = calm(true);
+  INFO("median iterations " << pressing_iterations << " -> " << resting_iterations << ", min gap " << pressing_gap << " -> " << resting_gap);
+  CHECK(pressing_iterations >= 4);
+  CHECK(resting_iterations <= 2);
+  CHECK(resting_gap >= pressing_gap);
 }

@@ -52,6 +52,7 @@ struct StepRecord {
   std::string fallback;
   std::string decision;
   double prediction_ade_m = std::numeric_limits<double>::quiet_NaN();  ///< this step's forecast against what happened
+  double reference_speed_mps = std::numeric_limits<double>::quiet_NaN();  ///< the MPC reference's speed (car following)
 };
 
 struct EpisodeMetrics {

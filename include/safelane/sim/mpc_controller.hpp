@@ -64,8 +64,32 @@ struct MpcControllerOptions {
   /// width minus this from a centred car in the next lane; drivers' wander on a lane is a few
   /// tenths of a metre). Project choice.
   double lane_overhang_m = 0.2;
+  /// Car following: the MPC's reference speed is FollowingSpeed, at most what the Gipps distance
+  /// to the vehicles ahead in the corridor's lanes allows now, instead of the desired speed
+  /// whatever the gap. With the desired speed the cost pushes every plan of a following car
+  /// against its keep-behind constraint at the horizon's end (touching it at scattered stages
+  /// where a network's forecast wiggles, which cost NIO-MPC 5-10 Ipopt iterations a step);
+  /// with it the plan rests at the safe distance and the constraint stays the safety net
+  /// (docs/closed-loop.md, "One controller, four predictors"). false: the desired speed.
+  bool follow_leader = true;
+  /// T of FollowingSpeed: a gap 5 m beyond the safe distance asks for 1 m/s more than the
+  /// leader's speed (project choice: a gap error closed in about T).
+  double follow_gap_closing_time_s = 5.0;
+  /// h of FollowingSpeed: the gap aimed at is the Gipps distance plus h times the ego's speed
+  /// (0: the safe distance itself, which the MPC's constraint keeps anyway; project choice).
+  double follow_time_margin_s = 0.0;
   void Validate(const std::string& prefix = "mpc_controller") const;
 };
+
+/// The speed to ask of the MPC behind the vehicles ahead (MpcControllerOptions::follow_leader):
+///   v_ref = min(desired, max(0, min over leaders of v_l + (d - d_safe(v, v_l) - h v) / T)),
+/// over the predicted vehicles whose position at `t_s` is ahead of the ego's centre (d the
+/// centre-to-centre distance along x) and in one of the lanes lane_lo..lane_hi; d_safe the
+/// safe-distance model's centre-to-centre distance (Gipps with both lengths), v the ego's speed,
+/// v_l the leader's predicted speed at t_s. The desired speed when there is no such vehicle.
+double FollowingSpeed(double t_s, const VehicleState& ego, const VehicleGeometry& ego_geometry, double desired_speed_mps,
+                      const std::vector<VehicleTrack>& predicted, const Highway& road, int lane_lo, int lane_hi,
+                      const SafeDistanceModel& model, double closing_time_s, double time_margin_s);
 
 /// What the controller did at one control step (for the metrics and the CSVs).
 struct MpcStepLog {
@@ -80,6 +104,7 @@ struct MpcStepLog {
   std::vector<VehicleTrack> predictions;  ///< what the MPC planned against (MPC grid)
   int prediction_faults = 0;       ///< tracks the predictor got wrong (non-finite, absurd), replaced by constant velocity
   std::string prediction_fault;    ///< what was wrong with the first of them
+  double reference_speed_mps = 0.0;  ///< the speed the MPC's reference asked for (FollowingSpeed)
 };
 
 class MpcController : public EgoController {
