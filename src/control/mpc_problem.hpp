@@ -376,10 +376,10 @@ class MpcProblem {
   // ---- constraints ---------------------------------------------------------------------
   void Constraints(const double* w, double* g) {
     // The second-order pass gives the values as well, so at a point Ipopt will differentiate
-    // (an accepted trial point) the separate double pass is wasted: about a third of the
-    // evaluation time of a warm solve whose every step is accepted. At a rejected trial point
-    // the second-order pass is the waste (several times the double pass), so the values come
-    // with the derivatives only while the line search accepts its first trials.
+    // (an accepted trial point) the separate double pass is wasted work (warm closed loop of
+    // the default problem: evaluation share 6.8-7.0 % instead of 7.6 %). At a rejected trial
+    // point the second-order pass is the waste (more than 3.5 double passes), so the values
+    // come with the derivatives only while the line search accepts its first trials.
     if (!values_valid_ && derivs_with_values_next_) {
       EnsureDerivatives(w);
       derivs_with_values_ = true;

@@ -62,7 +62,8 @@ class DynamicBicycle {
     State<T> dx;
     if (IsConstantZero(psi)) {
       // Heading exactly 0: no rotation (the MPC's derivative pass starts every step there, and
-      // on its AD scalar the rotation is a third of this function). The same result bit for bit.
+      // on its AD scalar the rotation is, by operation count, a third of this function). The same
+      // result bit for bit.
       dx(kX) = vx;
       dx(kY) = vy;
     } else {
