@@ -305,6 +305,12 @@ bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& ob
   return std::abs(offset) + toward_edge <= half_free;
 }
 
+std::pair<int, int> MpcController::DecisionLanes() const {
+  // lane_ stays the source lane until a change completes.
+  const int target = manoeuvre_ ? manoeuvre_target_lane_ : lane_;
+  return {std::min(lane_, target), std::max(lane_, target)};
+}
+
 double MpcController::LateralStopY(const EgoObservation& obs) const {
   const VehicleState& e = obs.ego;
   const double y_rate = e.vx_mps * std::sin(e.heading_rad) + e.vy_mps * std::cos(e.heading_rad);
@@ -330,9 +336,9 @@ void MpcController::ConfineToLanes(const Highway& road, const EgoObservation& ob
   const auto lane_at = [&](double y) { return std::clamp(road.LaneAt(y), 1, road.lane_count()); };
   const int body_right = lane_at(std::min(y_lo, y_lo - 0.5 * ego_width_m + inset));
   const int body_left = lane_at(std::max(y_hi, y_hi + 0.5 * ego_width_m - inset));
-  const int target = manoeuvre_ ? manoeuvre_target_lane_ : lane_;
-  const int a = std::min({lane_, target, body_right});
-  const int b = std::max({lane_, target, body_left});
+  const auto [given_lo, given_hi] = DecisionLanes();
+  const int a = std::min(given_lo, body_right);
+  const int b = std::max(given_hi, body_left);
   const double half_lane = 0.5 * road.lane_width_m();
   // A car beyond these (the plant strays from the plan) may stay where it is but not go farther
   // out: the problem widens its bounds to the present Y only. Widening by the car's outward
@@ -377,11 +383,10 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   Decide(obs, log.predictions, log);
   if (options_.confine_to_lanes) ConfineToLanes(road, obs);
 
-  // Car following in the lanes the MPC may use: the kept lane, or source and target of a change.
+  // Car following in the lanes the decision layer gives the MPC.
   log.reference_speed_mps = obs.desired_speed_mps;
   if (options_.follow_leader) {
-    const int lo = manoeuvre_ ? std::min(manoeuvre_source_lane_, manoeuvre_target_lane_) : lane_;
-    const int hi = manoeuvre_ ? std::max(manoeuvre_source_lane_, manoeuvre_target_lane_) : lane_;
+    const auto [lo, hi] = DecisionLanes();
     log.reference_speed_mps = FollowingSpeed(obs.time_s, obs.ego, obs.vehicle->geometry, obs.desired_speed_mps, log.predictions,
                                              road, lo, hi, planner_->safe_distance_model(),
                                              options_.follow_gap_closing_time_s, options_.follow_time_margin_s);

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "support/shared_data.hpp"
-#include <string>
 
 namespace {
 int Run(const std::string& args) {

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "safelane/control/mpc.hpp"
@@ -137,6 +138,9 @@ class MpcController : public EgoController {
   /// Smallest (centre gap - fraction x safe distance) along the rest of the manoeuvre against
   /// the predicted vehicles it overlaps laterally; +inf when none.
   double RemainingMargin(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted) const;
+  /// The lanes the decision layer gives the MPC, lowest and highest: the kept lane, or source
+  /// and target of a change.
+  std::pair<int, int> DecisionLanes() const;
   /// Sets the MPC's Y bounds for this step (options_.confine_to_lanes).
   void ConfineToLanes(const Highway& road, const EgoObservation& obs);
   /// Where the car's centre would come to rest laterally: Y plus the signed distance it needs
