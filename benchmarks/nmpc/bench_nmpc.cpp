@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
         if (warm_mode != "default") ip.warm_start_multipliers = warm_mode == "primal-dual";
         if (wall_limit > 0.0) ip.max_wall_time_s = wall_limit;
         if (ws_mu > 0.0) ip.warm_start_mu_init = ws_mu;
-        if (ws_push > 0.0) ip.warm_start_bound_push = ip.warm_start_bound_frac = ip.warm_start_mult_bound_push = ws_push;
+        if (ws_push > 0.0) ip.warm_start_bound_push = ip.warm_start_bound_frac = ip.warm_start_mult_bound_push =
+            ip.warm_start_slack_bound_push = ip.warm_start_slack_bound_frac = ws_push;
         if (ws_max_iter > 0) ip.warm_start_max_iter = ws_max_iter;
         if (ipopt_defaults) ip.UseIpoptDefaults();
         for (const auto& o : extra.integer_options) ip.integer_options.push_back(o);

@@ -250,6 +250,8 @@ class MpcCore final : public NonlinearMpc::Impl {
           SetNumeric(app, "warm_start_bound_push", s.ipopt.warm_start_bound_push);
           SetNumeric(app, "warm_start_bound_frac", s.ipopt.warm_start_bound_frac);
           SetNumeric(app, "warm_start_mult_bound_push", s.ipopt.warm_start_mult_bound_push);
+          SetNumeric(app, "warm_start_slack_bound_push", s.ipopt.warm_start_slack_bound_push);
+          SetNumeric(app, "warm_start_slack_bound_frac", s.ipopt.warm_start_slack_bound_frac);
         }
       }
       tnlp.ResetAccounting();

@@ -47,6 +47,9 @@ void IpoptSettings::Validate(const std::string& prefix) const {
   detail::RequirePositive(warm_start_bound_push, prefix + ".warm_start_bound_push");
   detail::RequirePositive(warm_start_bound_frac, prefix + ".warm_start_bound_frac");
   detail::RequirePositive(warm_start_mult_bound_push, prefix + ".warm_start_mult_bound_push");
+  detail::RequirePositive(warm_start_slack_bound_push, prefix + ".warm_start_slack_bound_push");
+  if (!(warm_start_slack_bound_frac > 0.0 && warm_start_slack_bound_frac <= 0.5))
+    throw InvalidParameter(prefix + ".warm_start_slack_bound_frac", "must be in (0, 0.5] (Ipopt's range)");
   detail::RequirePositive(warm_start_mu_init, prefix + ".warm_start_mu_init");
   if (warm_start_max_iter < 1) throw InvalidParameter(prefix + ".warm_start_max_iter", "must be >= 1");
   if (mumps_pivot_order < 0 || mumps_pivot_order > 7)

@@ -283,6 +283,8 @@ void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("warm_start_bound_push", s.warm_start_bound_push);
   v("warm_start_bound_frac", s.warm_start_bound_frac);
   v("warm_start_mult_bound_push", s.warm_start_mult_bound_push);
+  v("warm_start_slack_bound_push", s.warm_start_slack_bound_push);
+  v("warm_start_slack_bound_frac", s.warm_start_slack_bound_frac);
   v("warm_start_mu_init", s.warm_start_mu_init);
   v("warm_start_max_iter", s.warm_start_max_iter);
   v("string_options", s.string_options);

@@ -79,6 +79,13 @@ MpcSettings ClosedLoopMpcSettings() {
   s.ipopt.warm_start_bound_push = 1e-9;
   s.ipopt.warm_start_bound_frac = 1e-9;
   s.ipopt.warm_start_mult_bound_push = 1e-9;
+  // The inequality slacks' pushes stay at 1e-2, the value Ipopt 3.11 takes when they are not
+  // given (its slack_bound_push): here, where forecasts refresh and active sets move from step
+  // to step, a tight push costs iterations (eight base runs: 1548 Ipopt iterations at 1e-2,
+  // 1556 at 3e-3, 1667 at 1e-4, 1689 at 1e-6, 1693 at 1e-9; measured 2026-12-18), unlike on
+  // the NMPC benchmark's fixed obstacles (IpoptSettings::warm_start_slack_bound_push).
+  s.ipopt.warm_start_slack_bound_push = 1e-2;
+  s.ipopt.warm_start_slack_bound_frac = 1e-2;
   return s;
 }
 

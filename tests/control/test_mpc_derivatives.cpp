@@ -327,6 +327,12 @@ TEST_CASE("MPC settings validation names the field", "[unit][control]") {
   s = MpcSettings();
   s.max_shifted_plan_fallbacks = -1;
   CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.max_shifted_plan_fallbacks"));
+  s = MpcSettings();
+  s.ipopt.warm_start_slack_bound_frac = 0.6;  // Ipopt's range ends at 0.5
+  CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.ipopt.warm_start_slack_bound_frac"));
+  s = MpcSettings();
+  s.ipopt.warm_start_slack_bound_push = 0.0;
+  CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.ipopt.warm_start_slack_bound_push"));
   CHECK_NOTHROW(MpcSettings::ReferenceProblem().Validate());
   CHECK_NOTHROW(MpcSettings::DynamicDefault(-5.625, 5.625).Validate());
 }

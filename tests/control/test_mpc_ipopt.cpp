@@ -470,3 +470,31 @@ TEST_CASE("an acceptable stop still meets acceptable_constr_viol_tol (the closed
       CHECK(next.stats.max_constraint_violation > 0.1 * kDrift_m);
   }
 }
+
+TEST_CASE("the inequality slacks' warm-start pushes reach Ipopt: a tight push keeps a shifted optimum near the solution", "[integration][control]") {
+  // On the default problem's closed loop the shifted optimum has active inequality rows (the
+  // steering-rate and lateral-acceleration limits, the Gipps rows with the lorry ahead). Ipopt's
+  // implicit slack push (1e-2, its slack_bound_push, when the option is not given) moves their
+  // slacks off the shifted solution; IpoptSettings' 1e-6 does not. Measured over these steps:
+  // 307 iterations at 1e-2, 194 at 1e-6, every step solved in both; a push that never reached
+  // Ipopt would make the two runs identical.
+  constexpr int kSteps = 60;
+  MpcScenario sc = DefaultScenarioUntimed();
+  auto iterations_with = [&](double push) {
+    MpcSettings s = sc.settings;
+    s.ipopt.warm_start_slack_bound_push = push;
+    s.ipopt.warm_start_slack_bound_frac = push;
+    auto mpc = MakeMpc(sc, s);
+    int iterations = 0, solved = 0;
+    for (const auto& step : RunClosedLoop(sc, *mpc, kSteps, MpcStart::kWarm)) {
+      iterations += step.stats.iterations;
+      solved += IsSolved(step.stats.status);
+    }
+    CHECK(solved == kSteps);
+    return iterations;
+  };
+  const int loose = iterations_with(1e-2);
+  const int tight = iterations_with(IpoptSettings().warm_start_slack_bound_push);
+  INFO("iterations: slack push 1e-2 " << loose << ", default " << tight);
+  CHECK(tight < loose);
+}

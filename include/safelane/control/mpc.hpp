@@ -123,6 +123,14 @@ struct IpoptSettings {
   double warm_start_bound_push = 1e-6;
   double warm_start_bound_frac = 1e-6;
   double warm_start_mult_bound_push = 1e-6;
+  /// The same pushes for Ipopt's slacks of the inequality constraints (the safety, rate and
+  /// lateral-acceleration rows). Left unset, Ipopt 3.11 pushes them by its slack_bound_push
+  /// (1e-2), far more than the variables, so a shifted optimum restarts away from the solution:
+  /// on the NMPC benchmark's warm closed loops (docs/mpc.md) 1e-6 instead takes the iterations
+  /// from 854 to 780 (reference, median 7 -> 5.5) and from 484 to 291 (default problem, median
+  /// 5 -> 2).
+  double warm_start_slack_bound_push = 1e-6;
+  double warm_start_slack_bound_frac = 1e-6;
   double warm_start_mu_init = 1e-2;     ///< mu_init for multiplier warm starts (a tiny one fails near active constraints)
   /// Iteration budget of the primal-dual warm attempt; when it fails, the same solve retries
   /// from the shifted primal point alone with max_iter.
