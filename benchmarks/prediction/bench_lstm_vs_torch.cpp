@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -126,7 +127,13 @@ int main(int argc, char** argv) {
                         {"safelane_infer8_ms", infer_ms}, {"safelane_predict_all_8_ms", predict8_ms},
                         {"inference_kernel", nn::simd::InferenceKernelDescription()},
                         {"commit", GetBuildInfo().commit}, {"machine", MachineDescription()}};
-  const std::string cmd = std::string("OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 ") + SAFELANE_TORCH_SCRIPT + " " +
+  // The comparison is against PyTorch on OpenBLAS. Debian selects libblas.so.3 through an
+  // alternative that an administrator can pin to the reference BLAS (then PyTorch runs 5x
+  // slower and the ratio flatters us); when OpenBLAS is installed, load it for PyTorch directly.
+  const char* openblas_dir = "/usr/lib/x86_64-linux-gnu/openblas-pthread";
+  const bool have_openblas = std::filesystem::exists(std::string(openblas_dir) + "/libblas.so.3");
+  const std::string blas_env = have_openblas ? std::string("LD_LIBRARY_PATH=") + openblas_dir + " " : std::string();
+  const std::string cmd = blas_env + "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 " + SAFELANE_TORCH_SCRIPT + " " +
                           std::to_string(F) + " " + std::to_string(arch.encoder_hidden) + " " + std::to_string(arch.decoder_hidden) +
                           " " + std::to_string(H) + " " + std::to_string(N) + " " + std::to_string(batch) + " 200 2000 2>&1";
   std::string text;
@@ -142,6 +149,9 @@ int main(int argc, char** argv) {
                 j.at("threads").get<int>());
     std::printf("  training step, batch %d        %8.3f ms   ratio %.2fx (target >= 1.5x)\n", batch, t_train, t_train / train_ms);
     std::printf("  inference, batch 8              %8.3f ms   ratio %.2fx (target >= 5x)\n", t_infer, t_infer / infer_ms);
+    if (j.at("blas").get<std::string>() != "openblas")
+      std::printf("  warning: PyTorch did not run on OpenBLAS (apt-get install libopenblas0-pthread): these ratios are not the\n"
+                  "  comparison of docs/prediction.md\n");
     out["torch"] = j;
     out["train_speedup"] = t_train / train_ms;
     out["infer8_speedup"] = t_infer / infer_ms;

@@ -104,6 +104,8 @@ MpcSettings MpcSettings::ReferenceClosedLoop() {
   // warm start with monotone mu and mu_init 1e-5 takes 7 iterations (median) and 6.7-6.8 ms,
   // against 8.5 iterations and 8.1-8.8 ms with 1e-3 in the same runs; the primal warm start takes
   // 10 iterations; adaptive mu needs fewer iterations (6) but more back-solves per iteration.
+  // With the slacks' pushes given (IpoptSettings::warm_start_slack_bound_push) the median is 5.5
+  // iterations, 6.7-7.0 ms; mu_init 1e-4 then takes 6, 1e-3 8, 1e-6 5.5 (730 in all against 780).
   // Where the keep-out constraints become active the primal-dual attempt can run out of its
   // iterations and the primal retry solves it (all 100 steps solved). Monotone mu keeps the t0
   // solve at Ipopt's 8 iterations.
