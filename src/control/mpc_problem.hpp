@@ -232,6 +232,14 @@ class MpcProblem {
     derivs_asked_ = false;
   }
 
+  /// Ipopt's line-search trials in the iteration it has just accepted (its intermediate callback,
+  /// called before the next iteration's first trial point). Backtracking comes in runs (the
+  /// default problem's cold solve rejects the first trials of three iterations in a row), so
+  /// after an iteration that backtracked the next first trial is predicted rejected and gets
+  /// its values alone; after one whose first trial was accepted, the values come with the
+  /// derivatives. Saves two of the cold solve's three second-order passes at rejected points.
+  void NoteLineSearchTrials(int trials) { derivs_with_values_next_ = trials <= 1; }
+
   /// The bounds on Y of this solve (MpcYBounds).
   std::pair<double, double> YBounds() const { return MpcYBounds(s_, x_init_(1)); }
 
@@ -628,8 +636,10 @@ class MpcProblem {
     for (int j = 0; j < kNu; ++j) u(j) = w[InputIndex(k, j)];
   }
 
+
   /// Derivatives Ipopt asks for: the point was accepted. Values computed alone before (a
-  /// rejected trial predicted) mean the next trial is predicted accepted again.
+  /// rejected trial predicted) mean the next trial is predicted accepted again (unless
+  /// NoteLineSearchTrials says otherwise before it).
   void AskDerivatives(const double* w) {
     if (values_valid_ && !derivs_valid_) derivs_with_values_next_ = true;
     derivs_asked_ = true;

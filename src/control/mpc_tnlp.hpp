@@ -50,8 +50,9 @@ class MpcTnlp : public Ipopt::TNLP {
   bool deadline_hit = false;
 
   bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
-                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Index ls_trials, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    p_->NoteLineSearchTrials(ls_trials);
     if (std::chrono::steady_clock::now() > deadline_) {
       deadline_hit = true;
       return false;

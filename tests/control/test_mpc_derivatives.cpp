@@ -408,7 +408,7 @@ TEST_CASE("stage passes are reused only where a stage's speeds and inputs are un
   }
 }
 
-TEST_CASE("constraint values come with the derivatives while trial points are accepted, alone after a rejection", "[unit][control][derivatives]") {
+TEST_CASE("constraint values come with the derivatives while trial points are accepted, alone after a rejection or a backtracking iteration", "[unit][control][derivatives]") {
   const MpcScenario sc = NmpcDefaultScenario();
   const MpcSettings s = AllConstraintsOn(sc.settings, 6);
   Fixture<DynamicBicycle> f(sc.dynamic, s, sc, kSeed + 7);
@@ -442,6 +442,21 @@ TEST_CASE("constraint values come with the derivatives while trial points are ac
   CHECK(f.p.stage_passes() == before + N);
   f.p.Jacobian(trial.data(), v.data());
   CHECK(f.p.stage_passes() == before + N);
+  // Ipopt's intermediate callback reports an iteration that backtracked (two line-search
+  // trials): the next first trial gets its values alone, even though the last point was
+  // differentiated; one accepted at its first trial brings the values with the derivatives back.
+  std::vector<double> trial2 = trial;
+  for (int k = 0; k < N; ++k) trial2[P::InputIndex(k, 0)] += 0.001;
+  f.p.NoteLineSearchTrials(2);
+  f.p.Invalidate();
+  f.p.Constraints(trial2.data(), g_alone.data());
+  CHECK(f.p.stage_passes() == before + N);
+  f.p.Jacobian(trial2.data(), v.data());  // accepted after all: its passes now
+  CHECK(f.p.stage_passes() == before + 2 * N);
+  f.p.NoteLineSearchTrials(1);
+  f.p.Invalidate();
+  f.p.Constraints(f.w.data(), g_with.data());
+  CHECK(f.p.stage_passes() == before + 3 * N);
 }
 
 TEST_CASE("keep-out: the lateral term is dropped only where the Y bounds keep the ego from getting beside", "[unit][control]") {
