@@ -636,7 +636,6 @@ class MpcProblem {
     for (int j = 0; j < kNu; ++j) u(j) = w[InputIndex(k, j)];
   }
 
-
   /// Derivatives Ipopt asks for: the point was accepted. Values computed alone before (a
   /// rejected trial predicted) mean the next trial is predicted accepted again (unless
   /// NoteLineSearchTrials says otherwise before it).

@@ -472,10 +472,10 @@ TEST_CASE("an acceptable stop still meets acceptable_constr_viol_tol (the closed
 }
 
 TEST_CASE("the inequality slacks' warm-start pushes reach Ipopt: a tight push keeps a shifted optimum near the solution", "[integration][control]") {
-  // On the default problem's closed loop the shifted optimum has active inequality rows (the
-  // steering-rate and lateral-acceleration limits, the Gipps rows with the lorry ahead). Ipopt's
-  // implicit slack push (1e-2, its slack_bound_push, when the option is not given) moves their
-  // slacks off the shifted solution; IpoptSettings' 1e-6 does not. Measured over these steps:
+  // Along the default problem's closed loop some inequality rows (steering rate, lateral
+  // acceleration, Gipps distances) are active at the shifted optimum. Ipopt's implicit slack
+  // push (1e-2, its slack_bound_push, when the option is not given) moves their slacks off the
+  // shifted solution; IpoptSettings' 1e-6 does not. Measured over these steps:
   // 307 iterations at 1e-2, 194 at 1e-6, every step solved in both; a push that never reached
   // Ipopt would make the two runs identical.
   constexpr int kSteps = 60;
