@@ -121,8 +121,7 @@ std::vector<NgsimTrack> ReadData(const std::string& data) {
   std::error_code ec;
   if (fs::is_regular_file(data, ec)) return ReadOfficialTracks(data);
   if (!fs::is_directory(data, ec)) throw InputError(data, 0, "no such file or directory");
-  const fs::path tracks = fs::path(data) / "tracks";
-  return ReadSubsetDirectory(fs::is_directory(tracks, ec) ? tracks.string() : data);
+  return ReadSubsetDirectory(data);
 }
 
 // One track: its changes as records (with paths), and the detector's counts. One JSON line.

@@ -78,7 +78,7 @@ static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner&
   CLI::App* sub = app.add_subcommand("evaluate", "Evaluate a motion predictor on an NGSIM split (RMSE, ADE, FDE, intention)");
   opts->config = AddConfigOption(
       sub, [opts](const ConfigFile& f) { LoadConfigSection(f, "protocol", opts->protocol); }, "protocol");
-  sub->add_option("--data", opts->data, "NGSIM data: a folder of the metric subset or an official export CSV")->required();
+  sub->add_option("--data", opts->data, "NGSIM data: a folder of the metric subset (its CSVs, or its root with tracks/) or an official export CSV")->required();
   sub->add_option("--model", opts->model, "cv, ca, a shipped model (lstm-ngsim, nio-ngsim, intention-ngsim) or a model file")->required();
   sub->add_option("--split", opts->split, "Split to evaluate")->check(CLI::IsMember({"test", "all", "train", "validation"}))->capture_default_str();
   sub->add_option("--json", opts->json, "Write the metrics as JSON to this file");

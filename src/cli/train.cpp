@@ -106,7 +106,7 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
         if (LoadConfigSection(f, "protocol", o->protocol)) o->intention_horizon_s = o->protocol.intention_horizon_s;
       },
       "train, protocol");
-  sub->add_option("--data", o->data, "NGSIM data: a folder of the metric subset or an official export CSV")->required();
+  sub->add_option("--data", o->data, "NGSIM data: a folder of the metric subset (its CSVs, or its root with tracks/) or an official export CSV")->required();
   sub->add_option("--model", o->kind, "Network to train")->check(CLI::IsMember({"lstm", "nio", "intention"}))->capture_default_str();
   sub->add_option("--out", o->out, "Model file to write")->required();
   sub->add_option("--name", o->name, "Model name stored in the file (default: the file's stem)");

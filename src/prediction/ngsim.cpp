@@ -308,7 +308,10 @@ std::vector<std::string> ListSubsetFiles(const std::string& dir) {
   for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ".csv") files.push_back(e.path().string());
   std::sort(files.begin(), files.end());
-  if (files.empty()) throw InputError(dir, 0, "no .csv track files");
+  // The subset's own root (README.md beside tracks/) is what users pass first.
+  const fs::path tracks = fs::path(dir) / "tracks";
+  if (files.empty() && fs::is_directory(tracks, ec)) return ListSubsetFiles(tracks.string());
+  if (files.empty()) throw InputError(dir, 0, "no .csv track files (nor a tracks/ folder holding them)");
   return files;
 }
 

@@ -2,7 +2,10 @@
 // frame, location filter, no-leader conventions, lanes from local_x, malformed lines reported
 // with file and line, and bounded-buffer streaming.
 #include <catch2/catch.hpp>
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "safelane/core/error.hpp"
@@ -131,6 +134,20 @@ TEST_CASE("Subset reader reports malformed lines with file and line", "[unit][pr
   CHECK(LaneFromLocalX(3.81, {3.81, 7.47}) == 2);
   CHECK(LaneFromLocalX(9.0, {3.81, 7.47}) == 3);
   CHECK_THROWS_AS(ListSubsetFiles(kData + "/no_such_dir"), InputError);
+}
+
+TEST_CASE("A subset directory may be given by its root, the folder holding tracks/", "[unit][prediction]") {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("safelane-subset-root-" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "tracks");
+  CHECK_THROWS_WITH(ListSubsetFiles(root.string()), Catch::Contains("no .csv track files"));  // tracks/ empty
+  fs::copy_file(kData + "/subset/1002.csv", root / "tracks" / "1002.csv");
+  const std::vector<std::string> files = ListSubsetFiles(root.string());
+  REQUIRE(files.size() == 1);
+  CHECK(fs::path(files[0]) == root / "tracks" / "1002.csv");
+  CHECK(ReadSubsetDirectory(root.string()).size() == 1);
+  fs::remove_all(root);
 }
 
 TEST_CASE("Track assembler splits on a new vehicle or a frame gap", "[unit][prediction]") {

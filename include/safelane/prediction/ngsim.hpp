@@ -77,7 +77,8 @@ using NgsimRecordSink = std::function<void(const NgsimRecord&)>;
 ReadReport ReadOfficialNgsim(const std::string& path, const OfficialReaderOptions& options, const NgsimRecordSink& sink);
 /// Streams one per-vehicle file of the metric subset.
 ReadReport ReadSubsetFile(const std::string& path, const SubsetReaderOptions& options, const NgsimRecordSink& sink);
-/// The *.csv files of a subset directory, sorted by name; throws InputError if there are none.
+/// The *.csv files of a subset directory (or of its tracks/ folder when it holds none itself),
+/// sorted by name; throws InputError if there are none.
 std::vector<std::string> ListSubsetFiles(const std::string& dir);
 
 /// Lane of a Local_X position with the given boundaries (1 = left of the first boundary).
