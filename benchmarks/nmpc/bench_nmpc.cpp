@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  std::cout << MumpsBlasLine() << "\n";
   for (int run = 0; run < runs; ++run) {
     for (const char* which : {"reference", "default"}) {
       if (only != "all" && only != which) continue;

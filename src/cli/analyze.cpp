@@ -27,6 +27,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "cli/worker_processes.hpp"
 #include "safelane/analysis/comparison.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
@@ -356,7 +357,7 @@ static const SubcommandRegistrar kAnalyzeLaneChanges("analyze lane-changes", [](
   CLI::App* sub = analyze->add_subcommand(
       "lane-changes", "Detect the human lane changes of an NGSIM data set, re-plan and track each, compare");
   sub->add_option("--data", o->data, "NGSIM subset directory (with tracks/ or the CSVs) or official export CSV")->required();
-  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required();
+  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required()->check(kWritableFile);
   sub->add_option("--out", o->out_dir, "Folder for the figures (default: beside the JSON)");
   sub->add_option("--jobs", o->jobs, "Worker processes")->capture_default_str();
   sub->add_option("--max-tracks", o->max_tracks, "Only the first N tracks (0 = all)")->capture_default_str();
@@ -374,7 +375,7 @@ static const SubcommandRegistrar kAnalyzeGapSweep("analyze gap-sweep", [](CLI::A
   CLI::App* analyze = GetOrAddSubcommand(app, "analyze", "Planned lane changes against real drivers; gap sweeps");
   auto o = std::make_shared<GapSweepCliOptions>();
   CLI::App* sub = analyze->add_subcommand("gap-sweep", "Lane-change planner over target-lane lead/lag and leader gaps x relative speeds");
-  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required();
+  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required()->check(kWritableFile);
   sub->add_option("--out", o->out_dir, "Folder for the heat maps (default: beside the JSON)");
   sub->add_option("--speed-mps", o->ego_speed_mps, "Ego speed")->capture_default_str();
   sub->add_option("--gaps", o->gaps_m, "Gaps to sweep, m (bumper to bumper)")->delimiter(',');

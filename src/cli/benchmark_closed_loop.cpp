@@ -369,7 +369,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--episodes", opts->episodes, "Number of sampled episodes")->capture_default_str();
   sub->add_option("--seed", opts->seed, "Episode i uses seed + i")->capture_default_str();
   sub->add_option("--jobs", opts->jobs, "Worker processes")->capture_default_str();
-  sub->add_option("--json", opts->json_path, "Write the aggregated result here (journal: FILE.partial.jsonl)");
+  sub->add_option("--json", opts->json_path, "Write the aggregated result here (journal: FILE.partial.jsonl)")->check(kWritableFile);
   sub->add_option("--models", opts->models, "Networks for lstm/nio: sim or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();

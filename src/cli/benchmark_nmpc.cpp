@@ -97,6 +97,7 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   std::vector<MpcScenario> scenarios;
   if (o.only == "all" || o.only == "reference") scenarios.push_back(NmpcReferenceScenario());
   if (o.only == "all" || o.only == "default") scenarios.push_back(NmpcDefaultScenario());
+  if (!o.quiet) std::cout << MumpsBlasLine() << "\n";
   for (MpcScenario& sc : scenarios) {
     for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
       IpoptSettings& ip = settings->ipopt;
@@ -158,7 +159,7 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
         if (f.Has("ipopt")) opts->ipopt_overrides = f.root["ipopt"];  // checked by LoadConfigFile
       },
       "ipopt: overrides applied to both problems");
-  sub->add_option("--json", opts->json_path, "Write the results to this JSON file");
+  sub->add_option("--json", opts->json_path, "Write the results to this JSON file")->check(kWritableFile);
   sub->add_option("--steps", opts->steps, "Closed-loop steps per run")->capture_default_str();
   sub->add_option("--cold-repeats", opts->cold_repeats, "Repetitions of the cold t0 = 0 solve")->capture_default_str();
   sub->add_option("--only", opts->only, "Which problem")->check(CLI::IsMember({"all", "reference", "default"}))->capture_default_str();

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -86,6 +87,21 @@ inline void AddVerbosityFlags(CLI::App* sub, bool& quiet, bool* verbose = nullpt
   if (verbose) sub->add_flag("--verbose,-v", *verbose, "Print more detail (per-step or per-episode lines)")->excludes(q);
 }
 
+/// Validator for an output file: its folder must exist and be writable and the path must not be
+/// a folder, so that a long run does not end in "cannot open for writing" (exit 2 up front).
+inline const CLI::Validator kWritableFile(
+    [](std::string& path) -> std::string {
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      if (fs::is_directory(path, ec)) return "'" + path + "' is a folder, not a file";
+      const fs::path parent = fs::path(path).parent_path();
+      const std::string dir = parent.empty() ? std::string(".") : parent.string();
+      if (!fs::is_directory(dir, ec)) return "cannot write '" + path + "': no folder '" + dir + "'";
+      if (::access(dir.c_str(), W_OK) != 0) return "cannot write '" + path + "': folder '" + dir + "' is not writable";
+      return {};
+    },
+    "FILE (in an existing, writable folder)", "WritableFile");
+
 /// The footer of every subcommand: its examples, then the exit codes.
 inline std::string HelpFooter(const std::string& examples) {
   return "Examples:\n" + examples +
@@ -96,13 +112,13 @@ inline std::string HelpFooter(const std::string& examples) {
 inline bool ShowProgress(bool quiet) { return !quiet && ::isatty(STDERR_FILENO); }
 
 /// The provenance block of a result file: commit, versions of the toolkit and its solvers,
-/// compiler, the build of the LSTM inference in use (nn.hpp), machine.
+/// compiler, the build of the LSTM inference in use (nn.hpp), the BLAS under MUMPS, machine.
 inline nlohmann::json ProvenanceJson() {
   const BuildInfo& b = GetBuildInfo();
   return {{"version", b.version},        {"commit", b.commit},          {"compiler", b.compiler},
           {"ipopt", b.ipopt_version},    {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
           {"eigen", b.eigen_version},    {"prediction_kernel", nn::simd::InferenceKernelDescription()},
-          {"machine", MachineDescription()}};
+          {"blas", LoadedBlasLibrary()}, {"machine", MachineDescription()}};
 }
 
 }  // namespace safelane::cli

@@ -48,7 +48,7 @@ static const SubcommandRegistrar kConfig("config", [](CLI::App& app, Runner& run
                 ->check(CLI::IsMember(sections));
   auto* c = sub->add_option("--check", o->check, "Configuration file to check (unknown keys, types, ranges)");
   d->excludes(c);
-  sub->add_option("--out", o->out, "Write the defaults to this file instead of standard output");
+  sub->add_option("--out", o->out, "Write the defaults to this file instead of standard output")->check(kWritableFile);
   AddVerbosityFlags(sub, o->quiet);
   sub->footer(HelpFooter(
       "  safelane config --defaults all > my.json           # every section, edit what you need\n"

@@ -81,7 +81,7 @@ static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner&
   sub->add_option("--data", opts->data, "NGSIM data: a folder of the metric subset (its CSVs, or its root with tracks/) or an official export CSV")->required();
   sub->add_option("--model", opts->model, "cv, ca, a shipped model (lstm-ngsim, nio-ngsim, intention-ngsim) or a model file")->required();
   sub->add_option("--split", opts->split, "Split to evaluate")->check(CLI::IsMember({"test", "all", "train", "validation"}))->capture_default_str();
-  sub->add_option("--json", opts->json, "Write the metrics as JSON to this file");
+  sub->add_option("--json", opts->json, "Write the metrics as JSON to this file")->check(kWritableFile);
   sub->add_option("--shard", opts->shard,
                   "Evaluate shard I of N (tracks with vehicle id mod N == I); --json gets its partial sums for 'safelane merge'");
   AddVerbosityFlags(sub, opts->quiet);

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "safelane/core/highway.hpp"
+#include "safelane/core/version.hpp"
 #include "safelane/dynamics/rk4.hpp"
 
 namespace safelane {
@@ -141,6 +142,14 @@ MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
   r.eval_fraction = wall > 0.0 ? eval / wall : 0.0;
   r.statuses.assign(counts.begin(), counts.end());
   return r;
+}
+
+std::string MumpsBlasLine() {
+  const std::string blas = LoadedBlasLibrary();
+  std::string line = "BLAS under MUMPS: " + blas;
+  if (blas.find("openblas") != std::string::npos)
+    line += "\n  (OpenBLAS: slower than the reference BLAS on MUMPS' small fronts; docs/mpc.md, \"Measured\")";
+  return line;
 }
 
 MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& sc, int closed_loop_steps, int cold_repeats) {

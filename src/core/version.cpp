@@ -1,6 +1,9 @@
 #include "safelane/core/version.hpp"
 
+#include <dlfcn.h>
+
 #include <Eigen/Core>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -56,6 +59,18 @@ std::string MachineDescription() {
   std::ostringstream os;
   os << (host[0] ? host : "unknown-host") << ", " << cpu << ", " << std::thread::hardware_concurrency() << " cores";
   return os.str();
+}
+
+std::string LoadedBlasLibrary() {
+  // The library that the process's global symbol lookup gives for dgemm_, as MUMPS' calls
+  // resolve: with Debian's alternatives both the reference BLAS and OpenBLAS (through the
+  // liblapack.so.3 alternative) can be loaded at once, so the maps alone do not tell.
+  void* dgemm = ::dlsym(RTLD_DEFAULT, "dgemm_");
+  Dl_info info{};
+  if (dgemm == nullptr || ::dladdr(dgemm, &info) == 0 || info.dli_fname == nullptr) return "none loaded";
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::canonical(info.dli_fname, ec);  // through the alternative's links
+  return ec ? std::string(info.dli_fname) : real.string();
 }
 
 }  // namespace safelane

@@ -164,7 +164,8 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
                       {"real_time_factor", r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0}}},
           {"provenance", {{"version", b.version}, {"commit", b.commit}, {"compiler", b.compiler},
                           {"build_type", b.build_type}, {"sundials", b.sundials_version}, {"eigen", b.eigen_version},
-                          {"prediction_kernel", nn::simd::InferenceKernelDescription()}, {"machine", MachineDescription()}}}};
+                          {"prediction_kernel", nn::simd::InferenceKernelDescription()}, {"blas", LoadedBlasLibrary()},
+                          {"machine", MachineDescription()}}}};
 }
 
 }  // namespace safelane

@@ -4,6 +4,7 @@
 // warm versus cold closed loops, a change of obstacle set, obstacles left out because they
 // cannot bind, and the thread guard.
 #include <IpIpoptApplication.hpp>
+#include <dlfcn.h>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "control/mpc_tnlp.hpp"
 #include "safelane/control/scenarios.hpp"
 #include "safelane/core/error.hpp"
+#include "safelane/core/version.hpp"
 
 using namespace safelane;
 
@@ -497,4 +499,17 @@ TEST_CASE("the inequality slacks' warm-start pushes reach Ipopt: a tight push ke
   const int tight = iterations_with(IpoptSettings().warm_start_slack_bound_push);
   INFO("iterations: slack push 1e-2 " << loose << ", default " << tight);
   CHECK(tight < loose);
+}
+
+TEST_CASE("The BLAS recorded with results is the library MUMPS' dgemm_ calls reach", "[integration][control]") {
+  const std::string blas = LoadedBlasLibrary();  // this binary links Ipopt, hence MUMPS and a BLAS
+  INFO(blas);
+  REQUIRE(std::filesystem::is_regular_file(blas));
+  CHECK_FALSE(std::filesystem::is_symlink(blas));  // the alternative's links resolved: which BLAS it is
+  CHECK(std::filesystem::path(blas).filename().string().find("blas") != std::string::npos);
+  void* handle = ::dlopen(blas.c_str(), RTLD_NOW | RTLD_NOLOAD);  // loaded already, not loaded here
+  REQUIRE(handle != nullptr);
+  CHECK(::dlsym(handle, "dgemm_") == ::dlsym(RTLD_DEFAULT, "dgemm_"));
+  ::dlclose(handle);
+  CHECK(MumpsBlasLine().find(blas) != std::string::npos);
 }

@@ -155,6 +155,10 @@ std::vector<Case> Cases() {
                {"--ipopt", "name=value"}});
   c.push_back({"nmpc: unknown Ipopt option", {}, {"benchmark", "nmpc", "--steps", "1", "--cold-repeats", "1", "--ipopt", "no_such_option=3", "--json", "n.json"}, 3,
                {"no_such_option"}});
+  // An output file that cannot be written is refused before the run, not after it.
+  c.push_back({"nmpc: JSON in a missing folder", {}, {"benchmark", "nmpc", "--json", "no/n.json"}, 2,
+               {"--json", "no/n.json", "no folder 'no'"}});
+  c.push_back({"nmpc: JSON path is a folder", {{"d", "<dir>"}}, {"benchmark", "nmpc", "--json", "d"}, 2, {"--json", "is a folder"}});
   // --- plant ---
   c.push_back({"plant: zero time step", {}, {"plant", "--dt", "0", "--out", "p"}, 3, {"--dt", "must be in"}});
   c.push_back({"plant: negative speed", {}, {"plant", "--speed", "-5", "--out", "p"}, 3, {"--speed", "must be > 0"}});
@@ -227,12 +231,16 @@ std::vector<Case> Cases() {
                {"m.json.checkpoint", "no checkpoint"}});
   c.push_back({"train: corrupt checkpoint", {{"d/1.csv", SubsetTracks(30, 90)}, {"m.json.checkpoint", "{\"format\": \"safelane-training-check"}},
                train({"--data", "d", "--resume"}), 3, {"m.json.checkpoint", "corrupt checkpoint"}});
+  c.push_back({"train: model file in a missing folder", {{"d/1.csv", SubsetTrack(60)}},
+               {"train", "--data", "d", "--model", "nio", "--out", "no/m.json", "--quiet"}, 2, {"--out", "no folder 'no'"}});
   c.push_back({"train: unknown model kind", {}, train({"--data", "d", "--model", "gru"}), 2, {"--model", "gru"}});
   // --- evaluate / model files ---
   auto eval = [](const std::string& model) {
     return std::vector<std::string>{"evaluate", "--data", "d", "--model", model, "--json", "e.json", "--quiet"};
   };
   const std::string track = SubsetTrack(60);
+  c.push_back({"evaluate: JSON in a missing folder", {{"d/1.csv", track}},
+               {"evaluate", "--data", "d", "--model", "cv", "--json", "no/e.json"}, 2, {"--json", "no folder 'no'"}});
   c.push_back({"evaluate: unknown model name", {{"d/1.csv", track}}, eval("lstm-nowhere"), 3, {"lstm-nowhere", "no such model file"}});
   c.push_back({"evaluate: empty model file", {{"d/1.csv", track}, {"m.json", ""}}, eval("m.json"), 3, {"m.json", "not valid JSON"}});
   c.push_back({"evaluate: truncated model file", {{"d/1.csv", track}, {"m.json", "{\"format\": \"safelane-prediction-model\", \"format_"}},

@@ -86,5 +86,8 @@ struct MpcBenchmarkCases {
 /// Runs the three cases of the NMPC benchmark on one scenario: the t0 solves with `settings`,
 /// the closed loops with `closed_loop_settings` (one controller each).
 MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& scenario, int closed_loop_steps, int cold_repeats);
+/// The line the benchmarks print about the BLAS under MUMPS (LoadedBlasLibrary), with a warning
+/// when it is OpenBLAS: the solves then take 1.15-1.5x longer (docs/mpc.md, "Measured").
+std::string MumpsBlasLine();
 
 }  // namespace safelane

@@ -18,5 +18,10 @@ struct BuildInfo {
 const BuildInfo& GetBuildInfo();
 /// Hostname, CPU model and core count of the machine running this process.
 std::string MachineDescription();
+/// The BLAS library that this process's calls to dgemm_ reach (MUMPS' under Ipopt; on Debian
+/// the file behind the libblas.so.3 alternative), symbolic links resolved; "none loaded" if none.
+/// MPC timings depend on it: OpenBLAS is slower than the reference BLAS on MUMPS' small fronts
+/// (docs/mpc.md).
+std::string LoadedBlasLibrary();
 
 }  // namespace safelane
