@@ -74,6 +74,7 @@ nlohmann::json Provenance() {
   const BuildInfo& b = GetBuildInfo();
   return {{"commit", b.commit},
           {"machine", MachineDescription()},
+          {"blas", LoadedBlasLibrary()},  // the re-planned changes are tracked by the MPC (MUMPS)
           {"versions",
            {{"safelane", b.version}, {"compiler", b.compiler}, {"build_type", b.build_type}, {"ipopt", b.ipopt_version},
             {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version}, {"eigen", b.eigen_version}}}};
