@@ -19,7 +19,7 @@ void Line(const char* name, const MpcRunSummary& r) {
             << std::setw(4) << r.iterations_max << "  J " << std::setprecision(9) << r.objective << std::fixed
             << std::setprecision(3) << "  ms min " << r.solve_ms_min << " med " << r.solve_ms_median << " p90 "
             << r.solve_ms_p90 << " p99 " << r.solve_ms_p99 << " max " << r.solve_ms_max << " cpu " << r.cpu_ms_mean << "  eval "
-            << 100.0 * r.eval_fraction << " %\n"
+            << 100.0 * r.eval_fraction << " %  over limit " << r.over_controller_limit << " period " << r.over_period << "\n"
             << std::defaultfloat;
 }
 }  // namespace
@@ -78,7 +78,6 @@ int main(int argc, char** argv) {
       for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
         IpoptSettings& ip = settings->ipopt;
         if (warm_mode != "default") ip.warm_start_multipliers = warm_mode == "primal-dual";
-        if (wall_limit > 0.0) ip.max_wall_time_s = wall_limit;
         if (ws_mu > 0.0) ip.warm_start_mu_init = ws_mu;
         if (ws_push > 0.0) ip.warm_start_bound_push = ip.warm_start_bound_frac = ip.warm_start_mult_bound_push =
             ip.warm_start_slack_bound_push = ip.warm_start_slack_bound_frac = ws_push;
@@ -89,6 +88,7 @@ int main(int argc, char** argv) {
         for (const auto& o : extra.string_options) ip.string_options.push_back(o);
       }
       if (trace) {  // one line per warm closed-loop step
+        sc.closed_loop_settings.ipopt.max_wall_time_s = wall_limit > 0.0 ? wall_limit : kNoWallClockLimit_s;  // as RunMpcBenchmark
         auto mpc = MakeMpc(sc, sc.closed_loop_settings);
         for (const ClosedLoopStep& st : RunClosedLoop(sc, *mpc, steps, MpcStart::kWarm))
           std::cout << "t " << st.t_s << " it " << st.stats.iterations << " " << ToString(st.stats.status) << " "
@@ -97,7 +97,8 @@ int main(int argc, char** argv) {
                     << 1e3 * st.stats.wall_time_s << " x " << st.x.transpose() << "\n";
         continue;
       }
-      const MpcBenchmarkCases c = RunMpcBenchmark(sc, steps, cold_repeats);
+      // RunMpcBenchmark solves without a wall-clock limit unless given one (--wall-limit).
+      const MpcBenchmarkCases c = RunMpcBenchmark(sc, steps, cold_repeats, wall_limit > 0.0 ? wall_limit : kNoWallClockLimit_s);
       std::cout << which << " (run " << run + 1 << ")\n";
       Line("cold", c.cold);
       Line("closed_loop_warm", c.closed_loop_warm);

@@ -309,6 +309,7 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   if (!shard.whole()) {
     nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
     part["config"] = config;
+    part["depends_on_wall_clock"] = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
     WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << part.dump(1) << '\n'; });
     if (journal) journal->Remove();
     if (!o.quiet) {
@@ -322,6 +323,9 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   nlohmann::json out = AggregateSweep(id, scenario_definition, done);
   out["provenance"] = provenance;
   out["config"] = config;  // rerun: --config <this file> with the same flags
+  // A wall-clock limit on the MPC (closed_loop.controller.mpc.ipopt.max_wall_time_s) makes the
+  // episodes depend on the machine's speed; time-limited steps are in each variant's mpc_faults.
+  out["depends_on_wall_clock"] = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
   out["execution"] = execution;
   out["wall_s"] = wall_s;
   if (!o.json_path.empty()) {

@@ -29,6 +29,7 @@ struct NmpcBenchOptions {
   bool quiet = false;
   std::vector<std::string> ipopt_options;  ///< name=value, applied to both problems
   bool ipopt_defaults = false;             ///< Ipopt's own values for the options the toolkit tunes
+  double time_limit_s = kNoWallClockLimit_s;  ///< --time-limit-s: a controller's wall-clock limit on every solve
   std::shared_ptr<ConfigState> config;
   nlohmann::json ipopt_overrides = nlohmann::json::object();  ///< --config's ipopt section, as given
 };
@@ -71,7 +72,23 @@ nlohmann::json ToJson(const MpcRunSummary& r) {
           {"cpu_ms_mean", r.cpu_ms_mean},
           {"eval_fraction", r.eval_fraction},
           {"max_safety_violation", r.max_safety_violation},
-          {"max_constraint_violation", r.max_constraint_violation}};
+          {"max_constraint_violation", r.max_constraint_violation},
+          {"over_controller_limit", r.over_controller_limit},
+          {"over_period", r.over_period}};
+}
+
+// What in the file is a function of the problem and what of the machine's speed (docs/mpc.md,
+// "What is reproducible").
+nlohmann::json ReproducibilityJson(bool depends_on_wall_clock) {
+  return {{"depends_on_wall_clock", depends_on_wall_clock},
+          {"machine_independent",
+           depends_on_wall_clock
+               ? nlohmann::json::array()
+               : nlohmann::json{"solves", "solved", "fallbacks", "status", "statuses", "iterations_median",
+                                "iterations_max", "iterations_total", "iterations_first", "objective",
+                                "max_safety_violation", "max_constraint_violation", "final_state_closed_loop_warm"}},
+          {"timing", {"solve_ms", "eval_ms_median", "cpu_ms_mean", "eval_fraction", "over_controller_limit",
+                      "over_period"}}};
 }
 
 void Print(const std::string& name, const MpcBenchmarkCases& c) {
@@ -84,7 +101,8 @@ void Print(const std::string& name, const MpcBenchmarkCases& c) {
               << " total " << std::setw(5) << r->iterations_total
               << "  J " << std::setprecision(8) << r->objective << std::fixed << std::setprecision(3) << "  ms med "
               << r->solve_ms_median << " p90 " << r->solve_ms_p90 << " p99 " << r->solve_ms_p99 << " max "
-              << r->solve_ms_max << "  eval " << 100.0 * r->eval_fraction << " %  " << r->status << "\n"
+              << r->solve_ms_max << "  eval " << 100.0 * r->eval_fraction << " %  over limit / period "
+              << r->over_controller_limit << " / " << r->over_period << "  " << r->status << "\n"
               << std::defaultfloat;
   }
 }
@@ -93,11 +111,17 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   if (o.config) o.config->Check();
   if (o.steps < 1) throw InvalidParameter("--steps", "must be >= 1");
   if (o.cold_repeats < 1) throw InvalidParameter("--cold-repeats", "must be >= 1");
+  if (!(o.time_limit_s > 0.0)) throw InvalidParameter("--time-limit-s", "must be > 0");
+  // A limit from --config's ipopt section counts like --time-limit-s (the flag wins).
+  double time_limit_s = o.time_limit_s;
+  if (time_limit_s >= kNoWallClockLimit_s && o.ipopt_overrides.contains("max_wall_time_s"))
+    time_limit_s = o.ipopt_overrides["max_wall_time_s"].get<double>();
   nlohmann::json out;
   std::vector<MpcScenario> scenarios;
   if (o.only == "all" || o.only == "reference") scenarios.push_back(NmpcReferenceScenario());
   if (o.only == "all" || o.only == "default") scenarios.push_back(NmpcDefaultScenario());
   if (!o.quiet) std::cout << MumpsBlasLine() << "\n";
+  bool depends_on_wall_clock = false;
   for (MpcScenario& sc : scenarios) {
     for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
       IpoptSettings& ip = settings->ipopt;
@@ -109,15 +133,26 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
       if (o.ipopt_defaults) ip.UseIpoptDefaults();
       for (const std::string& spec : o.ipopt_options) ApplyIpoptOption(spec, ip);
     }
-    const MpcBenchmarkCases c = RunMpcBenchmark(sc, o.steps, o.cold_repeats);
+    const MpcBenchmarkCases c = RunMpcBenchmark(sc, o.steps, o.cold_repeats, time_limit_s);
+    depends_on_wall_clock = depends_on_wall_clock || c.depends_on_wall_clock;
     if (!o.quiet) Print(sc.name, c);
+    auto as_run = [&c](MpcSettings s) {  // the settings the solves ran with: the benchmark's limit
+      s.ipopt.max_wall_time_s = c.wall_clock_limit_s;
+      return ConfigToJson(s);
+    };
     out[sc.name] = {{"cold", ToJson(c.cold)},
                     {"closed_loop_warm", ToJson(c.closed_loop_warm)},
                     {"closed_loop_cold", ToJson(c.closed_loop_cold)},
                     {"model", sc.dynamic_model ? "dynamic_bicycle" : "kinematic_bicycle"},
                     {"obstacles", sc.obstacles.size()},
-                    {"mpc_settings", ConfigToJson(sc.settings)},
-                    {"closed_loop_mpc_settings", ConfigToJson(sc.closed_loop_settings)},
+                    {"horizon_steps", sc.settings.horizon_steps},
+                    {"step_s", sc.settings.step_s},
+                    {"wall_clock_limit_s", c.wall_clock_limit_s < kNoWallClockLimit_s ? nlohmann::json(c.wall_clock_limit_s)
+                                                                                      : nlohmann::json(nullptr)},
+                    {"deadlines", {{"controller_limit_s", c.deadlines.controller_limit_s},
+                                   {"period_s", c.deadlines.period_s}}},
+                    {"mpc_settings", as_run(sc.settings)},
+                    {"closed_loop_mpc_settings", as_run(sc.closed_loop_settings)},
                     {"final_state_closed_loop_warm",
                      std::vector<double>(c.final_state_warm.data(), c.final_state_warm.data() + c.final_state_warm.size())}};
   }
@@ -127,8 +162,10 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
   out["versions"] = {{"safelane", b.version}, {"ipopt", b.ipopt_version}, {"compiler", b.compiler},
                      {"build_type", b.build_type}, {"eigen", b.eigen_version}};
   out["settings"] = {{"closed_loop_steps", o.steps}, {"cold_repeats", o.cold_repeats},
-                     {"warm_start", o.warm_start}, {"horizon_steps", 40}, {"step_s", 0.1},
-                     {"ipopt_options", o.ipopt_options}, {"ipopt_defaults", o.ipopt_defaults}};
+                     {"warm_start", o.warm_start}, {"ipopt_options", o.ipopt_options},
+                     {"ipopt_defaults", o.ipopt_defaults},
+                     {"time_limit_s", time_limit_s < kNoWallClockLimit_s ? nlohmann::json(time_limit_s) : nlohmann::json(nullptr)}};
+  out["reproducibility"] = ReproducibilityJson(depends_on_wall_clock);
   // What --config set (each problem keeps its own Ipopt settings otherwise; the effective ones
   // are in <problem>.mpc_settings): rerun with --config <this file> and the same flags.
   out["config"] = {{"ipopt", o.ipopt_overrides}};
@@ -168,6 +205,10 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
       ->check(CLI::IsMember({"default", "primal", "primal-dual"}))
       ->capture_default_str();
   sub->add_option("--ipopt", opts->ipopt_options, "Extra Ipopt option name=value (repeatable), e.g. mumps_pivot_order=2");
+  sub->add_option("--time-limit-s", opts->time_limit_s,
+                  "Stop every solve at this wall time, as a controller would (default: no limit, so that "
+                  "iterations, objectives and solved counts do not depend on the machine's speed; the result "
+                  "file says when they do)");
   sub->add_flag("--ipopt-defaults", opts->ipopt_defaults,
                 "Ipopt's own values for mumps_pivot_order, min_refinement_steps, constr_mult_init_max (for comparison)");
   AddVerbosityFlags(sub, opts->quiet);
@@ -175,6 +216,7 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
       "  safelane benchmark nmpc --json results/nmpc.json\n"
       "  safelane benchmark nmpc --only default --steps 50 --cold-repeats 10 --ipopt mumps_pivot_order=0\n"
       "  safelane benchmark nmpc --config ipopt.json --json tuned.json   # {\"ipopt\": {\"mu_strategy\": \"adaptive\"}}\n"
+      "  safelane benchmark nmpc --only default --time-limit-s 0.08   # the controller's limit: machine-dependent\n"
       "Exit code 1 when some solve neither converged nor fell back."));
   sub->callback([opts, &run] { run = [opts] { return RunNmpcBenchmark(*opts); }; });
 });

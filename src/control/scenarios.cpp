@@ -104,7 +104,7 @@ double Percentile(std::vector<double> v, double q) {
 }
 }  // namespace
 
-MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
+MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats, const SolveDeadlines& deadlines) {
   MpcRunSummary r;
   r.solves = static_cast<int>(stats.size());
   r.status = "solved";
@@ -126,6 +126,8 @@ MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
     ++counts[ToString(s.status)];
     r.max_safety_violation = std::max(r.max_safety_violation, s.max_safety_violation);
     r.max_constraint_violation = std::max(r.max_constraint_violation, s.max_constraint_violation);
+    if (s.wall_time_s > deadlines.controller_limit_s) ++r.over_controller_limit;
+    if (s.wall_time_s > deadlines.period_s) ++r.over_period;
   }
   if (!stats.empty()) {
     r.objective = stats.front().cost;
@@ -152,14 +154,34 @@ std::string MumpsBlasLine() {
   return line;
 }
 
-MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& sc, int closed_loop_steps, int cold_repeats) {
+namespace {
+// The deadlines a scenario's solves are counted against: its controller's own limit (the
+// toolkit's controller limit where the scenario sets none) and its control period.
+SolveDeadlines ScenarioDeadlines(const MpcScenario& sc) {
+  SolveDeadlines d;
+  const double own = sc.closed_loop_settings.ipopt.max_wall_time_s;
+  d.controller_limit_s = own < kNoWallClockLimit_s ? own : kControllerWallClockLimit_s;
+  d.period_s = sc.closed_loop_settings.step_s;
+  return d;
+}
+}  // namespace
+
+MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& scenario, int closed_loop_steps, int cold_repeats,
+                                  double wall_clock_limit_s) {
   MpcBenchmarkCases out;
+  out.deadlines = ScenarioDeadlines(scenario);
+  out.wall_clock_limit_s = wall_clock_limit_s;
+  MpcScenario sc = scenario;
+  for (MpcSettings* s : {&sc.settings, &sc.closed_loop_settings}) {
+    s->ipopt.max_wall_time_s = wall_clock_limit_s;
+    out.depends_on_wall_clock = out.depends_on_wall_clock || s->ipopt.DependsOnWallClock();
+  }
   std::unique_ptr<NonlinearMpc> mpc = MakeMpc(sc);
   std::vector<SolveStats> stats;
   std::clock_t c0 = std::clock();
   for (int i = 0; i < cold_repeats; ++i)
     stats.push_back(mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold).stats);
-  out.cold = SummariseSolves(stats);
+  out.cold = SummariseSolves(stats, out.deadlines);
   out.cold.cpu_ms_mean = 1e3 * double(std::clock() - c0) / CLOCKS_PER_SEC / std::max(1, cold_repeats);
   mpc.reset();  // one Ipopt application at a time
   mpc = MakeMpc(sc, sc.closed_loop_settings);
@@ -170,7 +192,7 @@ MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& sc, int closed_loop_steps, 
     stats.clear();
     for (const ClosedLoopStep& s : loop) stats.push_back(s.stats);
     MpcRunSummary& r = start == MpcStart::kWarm ? out.closed_loop_warm : out.closed_loop_cold;
-    r = SummariseSolves(stats);
+    r = SummariseSolves(stats, out.deadlines);
     r.cpu_ms_mean = cpu_ms;
     if (start == MpcStart::kWarm) out.final_state_warm = loop.back().x;
   }

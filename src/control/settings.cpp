@@ -57,6 +57,15 @@ void IpoptSettings::Validate(const std::string& prefix) const {
   if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");
   detail::RequireNonNegative(constr_mult_init_max, prefix + ".constr_mult_init_max");
 }
+bool IpoptSettings::DependsOnWallClock() const {
+  if (max_wall_time_s < kNoWallClockLimit_s) return true;
+  for (const auto& [name, value] : numeric_options)
+    if (name == "max_cpu_time" && value < kNoWallClockLimit_s) return true;
+  for (const auto& [name, value] : integer_options)  // "--ipopt max_cpu_time=1" parses as an integer
+    if (name == "max_cpu_time" && value < kNoWallClockLimit_s) return true;
+  return false;
+}
+
 void IpoptSettings::UseIpoptDefaults() {
   mumps_pivot_order = 7;
   min_refinement_steps = 1;
@@ -135,7 +144,7 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   // 100 iterations, adaptive solves it in 18; the primal-dual warm start halves the warm iterations.
   s.ipopt.mu_strategy = "adaptive";
   s.ipopt.warm_start_multipliers = true;
-  s.ipopt.max_wall_time_s = 0.08;  // within the 0.1 s control period
+  s.ipopt.max_wall_time_s = kControllerWallClockLimit_s;
   return s;
 }
 

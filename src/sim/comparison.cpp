@@ -307,6 +307,9 @@ void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const
   j["predictor"] = run.predictor;
   j["models"] = options.models;
   j["config"] = {{"closed_loop", ConfigToJson(options)}};  // docs/configuration.md: --config this file reruns it
+  // With a wall-clock limit on the MPC the run depends on the machine's speed (the steps it cut
+  // short: metrics.mpc_faults.time_limit and the time series' mpc_status).
+  j["depends_on_wall_clock"] = options.controller.mpc.ipopt.DependsOnWallClock();
   j["metrics"] = MetricsJson(run.metrics);
   WriteFileAtomically(dir + "/summary.json", [&](std::ostream& os) { os << j.dump(2) << '\n'; });
 }

@@ -17,4 +17,9 @@ if(TARGET safelane_cli)
     COMMAND safelane_cli benchmark nmpc --steps 3 --cold-repeats 2 --quiet --json ${PROJECT_BINARY_DIR}/nmpc-smoke.json
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(cli:benchmark_nmpc PROPERTIES LABELS integration TIMEOUT 300)
+  # Its figures are the problem's, not the machine's: no wall-clock limit unless asked for.
+  add_test(NAME cli:benchmark_nmpc_wall_clock
+    COMMAND ${CMAKE_COMMAND} -DSAFELANE=$<TARGET_FILE:safelane_cli> -DWORK_DIR=${PROJECT_BINARY_DIR}/nmpc-wall-clock
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/nmpc_wall_clock.cmake)
+  set_tests_properties(cli:benchmark_nmpc_wall_clock PROPERTIES LABELS integration TIMEOUT 300)
 endif()

@@ -513,3 +513,78 @@ TEST_CASE("The BLAS recorded with results is the library MUMPS' dgemm_ calls rea
   ::dlclose(handle);
   CHECK(MumpsBlasLine().find(blas) != std::string::npos);
 }
+
+namespace {
+// The figures of a benchmark run that are a function of the problem alone (docs/mpc.md, "What
+// is reproducible"): everything but the timings and the deadline counts made from them.
+void RequireSameWork(const MpcRunSummary& a, const MpcRunSummary& b) {
+  CHECK(a.solves == b.solves);
+  CHECK(a.solved == b.solved);
+  CHECK(a.fallbacks == b.fallbacks);
+  CHECK(a.status == b.status);
+  CHECK(a.statuses == b.statuses);
+  CHECK(a.iterations_total == b.iterations_total);
+  CHECK(a.iterations_first == b.iterations_first);
+  CHECK(a.iterations_median == b.iterations_median);
+  CHECK(a.objective == b.objective);  // bit for bit: the same arithmetic in the same order
+  CHECK(a.max_safety_violation == b.max_safety_violation);
+  CHECK(a.max_constraint_violation == b.max_constraint_violation);
+}
+bool HasStatus(const MpcRunSummary& r, const std::string& status) {
+  for (const auto& [name, count] : r.statuses)
+    if (name == status && count > 0) return true;
+  return false;
+}
+}  // namespace
+
+TEST_CASE("the NMPC benchmark's solves and iterations do not depend on the machine's speed", "[integration][control]") {
+  // A machine too slow for the default problem's 80 ms controller limit is, to the solver, the
+  // same as a limit far below every solve's time: 1 microsecond here, so every solve is late.
+  constexpr double kEverySolveLate_s = 1e-6;
+  constexpr int kSteps = 3, kColdRepeats = 2;
+  const MpcScenario normal = NmpcDefaultScenario();
+  REQUIRE(normal.closed_loop_settings.ipopt.max_wall_time_s == kControllerWallClockLimit_s);
+  MpcScenario slow_machine = normal;
+  slow_machine.settings.ipopt.max_wall_time_s = kEverySolveLate_s;
+  slow_machine.closed_loop_settings.ipopt.max_wall_time_s = kEverySolveLate_s;
+
+  const MpcBenchmarkCases a = RunMpcBenchmark(normal, kSteps, kColdRepeats);
+  const MpcBenchmarkCases b = RunMpcBenchmark(slow_machine, kSteps, kColdRepeats);
+  CHECK_FALSE(a.depends_on_wall_clock);
+  CHECK_FALSE(b.depends_on_wall_clock);
+  RequireSameWork(a.cold, b.cold);
+  RequireSameWork(a.closed_loop_warm, b.closed_loop_warm);
+  RequireSameWork(a.closed_loop_cold, b.closed_loop_cold);
+  CHECK(a.final_state_warm == b.final_state_warm);
+  CHECK(a.cold.solved == kColdRepeats);
+  CHECK(a.closed_loop_warm.solved == kSteps);
+  // The limit is counted against, not applied: every solve of the "slow" run is over it.
+  CHECK(a.deadlines.controller_limit_s == kControllerWallClockLimit_s);
+  CHECK(a.deadlines.period_s == normal.closed_loop_settings.step_s);
+  CHECK(b.deadlines.controller_limit_s == kEverySolveLate_s);
+  CHECK(b.cold.over_controller_limit == kColdRepeats);
+  CHECK(b.closed_loop_warm.over_controller_limit == kSteps);
+
+  // Applied as the solver's limit (what the benchmark did before), the same slowness changes
+  // the statuses: the run above would not have been reproducible.
+  const MpcBenchmarkCases limited = RunMpcBenchmark(normal, kSteps, kColdRepeats, kEverySolveLate_s);
+  CHECK(limited.depends_on_wall_clock);
+  CHECK(HasStatus(limited.cold, "time_limit"));
+  CHECK(limited.cold.solved < a.cold.solved);
+}
+
+TEST_CASE("IpoptSettings::DependsOnWallClock: a wall-clock limit or Ipopt's max_cpu_time", "[unit][control]") {
+  IpoptSettings s;
+  CHECK_FALSE(s.DependsOnWallClock());
+  s.max_wall_time_s = kControllerWallClockLimit_s;
+  CHECK(s.DependsOnWallClock());
+  s.max_wall_time_s = kNoWallClockLimit_s;
+  s.numeric_options.emplace_back("max_cpu_time", 0.05);
+  CHECK(s.DependsOnWallClock());
+  s.numeric_options.clear();
+  s.integer_options.emplace_back("max_cpu_time", 1);
+  CHECK(s.DependsOnWallClock());
+  s.integer_options.clear();
+  s.numeric_options.emplace_back("max_cpu_time", kNoWallClockLimit_s);  // Ipopt's default: no limit
+  CHECK_FALSE(s.DependsOnWallClock());
+}

@@ -150,6 +150,7 @@ std::vector<Case> Cases() {
   c.push_back({"closed-loop: bad scenario file", {{bad, "{"}}, mc({"--episodes", "1", "--scenario", bad}), 3, {"bad.json:", "invalid JSON"}});
   // --- benchmark nmpc ---
   c.push_back({"nmpc: zero steps", {}, {"benchmark", "nmpc", "--steps", "0", "--json", "n.json"}, 3, {"--steps", "must be >= 1"}});
+  c.push_back({"nmpc: zero time limit", {}, {"benchmark", "nmpc", "--time-limit-s", "0", "--json", "n.json"}, 3, {"--time-limit-s", "must be > 0"}});
   c.push_back({"nmpc: zero repeats", {}, {"benchmark", "nmpc", "--cold-repeats", "0", "--json", "n.json"}, 3, {"--cold-repeats"}});
   c.push_back({"nmpc: malformed --ipopt", {}, {"benchmark", "nmpc", "--ipopt", "max_iter", "--json", "n.json"}, 3,
                {"--ipopt", "name=value"}});

@@ -92,6 +92,12 @@ struct MpcSafetyOptions {
   void Validate(const std::string& prefix = "safety") const;
 };
 
+/// A wall-clock limit at or above this is no limit: IpoptSettings::max_wall_time_s's default.
+inline constexpr double kNoWallClockLimit_s = 1e6;
+/// The wall-clock limit of the toolkit's dynamic-bicycle controller (MpcSettings::DynamicDefault):
+/// within the 0.1 s control period, with room for the rest of a control step.
+inline constexpr double kControllerWallClockLimit_s = 0.08;
+
 /// The Ipopt options that matter; everything else stays at Ipopt's defaults.
 struct IpoptSettings {
   double tol = 1e-6;                    ///< Ipopt's tol (the reference problem's)
@@ -103,8 +109,9 @@ struct IpoptSettings {
   int max_iter = 3000;                  ///< Ipopt's default; a controller may lower it
   /// Wall-clock limit per solve, checked by the adapter after every Ipopt iteration (Ipopt
   /// 3.11's own max_cpu_time counts from the first solve of an application, so it cannot be
-  /// combined with ReOptimizeTNLP); a solve stopped by it has status kTimeLimit.
-  double max_wall_time_s = 1e6;
+  /// combined with ReOptimizeTNLP); a solve stopped by it has status kTimeLimit. Below
+  /// kNoWallClockLimit_s, what a solve returns depends on the machine's speed (DependsOnWallClock).
+  double max_wall_time_s = kNoWallClockLimit_s;
   /// "monotone" (Ipopt's default) or "adaptive"; fixed for the life of a controller (Ipopt's
   /// ReOptimizeTNLP keeps the algorithm objects it built on the first solve).
   std::string mu_strategy = "monotone";
@@ -140,6 +147,10 @@ struct IpoptSettings {
   std::vector<std::pair<std::string, double>> numeric_options;
   std::vector<std::pair<std::string, int>> integer_options;
   void Validate(const std::string& prefix = "ipopt") const;
+  /// Whether a solve's outcome (iterations, status, solution) can depend on how fast the machine
+  /// runs: a wall-clock limit below kNoWallClockLimit_s, or Ipopt's own max_cpu_time below it
+  /// among the extra options. Results made with such settings are not reproducible bit for bit.
+  bool DependsOnWallClock() const;
   /// Ipopt's own defaults for mumps_pivot_order, min_refinement_steps, constr_mult_init_max.
   void UseIpoptDefaults();
 };

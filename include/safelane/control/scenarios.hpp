@@ -56,6 +56,13 @@ std::vector<ClosedLoopStep> RunClosedLoop(const MpcScenario& scenario, Nonlinear
 
 namespace safelane {
 
+/// The wall times a benchmark counts its solves against; the benchmark itself solves without a
+/// limit, so these say what a controller would have missed without changing what is solved.
+struct SolveDeadlines {
+  double controller_limit_s = kControllerWallClockLimit_s;  ///< a controller's limit per solve
+  double period_s = 0.1;                                   ///< the control period
+};
+
 /// Figures of one benchmark run (a set of solves), as `safelane benchmark nmpc` reports them.
 struct MpcRunSummary {
   int solves = 0;
@@ -74,18 +81,34 @@ struct MpcRunSummary {
   double max_safety_violation = 0.0;
   double max_constraint_violation = 0.0;
   std::vector<std::pair<std::string, int>> statuses;  ///< count per status
+  /// Solves whose wall time exceeded SolveDeadlines::controller_limit_s / period_s. Timing
+  /// figures like solve_ms: they change with the machine's speed, the others above do not.
+  int over_controller_limit = 0;
+  int over_period = 0;
 };
-MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats);
+MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats, const SolveDeadlines& deadlines = {});
 
 struct MpcBenchmarkCases {
   MpcRunSummary cold;              ///< repeated cold solves at t0
   MpcRunSummary closed_loop_warm;
   MpcRunSummary closed_loop_cold;
   Eigen::VectorXd final_state_warm;
+  SolveDeadlines deadlines;        ///< what the over_* counts were counted against
+  double wall_clock_limit_s = kNoWallClockLimit_s;  ///< the limit every solve ran with
+  /// Whether iterations, statuses and objectives could depend on the machine's speed (a limit
+  /// was imposed, or Ipopt's max_cpu_time was among the options): IpoptSettings::DependsOnWallClock.
+  bool depends_on_wall_clock = false;
 };
 /// Runs the three cases of the NMPC benchmark on one scenario: the t0 solves with `settings`,
 /// the closed loops with `closed_loop_settings` (one controller each).
-MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& scenario, int closed_loop_steps, int cold_repeats);
+///
+/// Every solve runs with the wall-clock limit `wall_clock_limit_s` in place of the scenario's
+/// own (the default problem's controller settings carry 80 ms): by default none, so that the
+/// iterations, objectives, statuses and solved counts are a function of the problem alone and
+/// the same on a slow and a fast machine. The scenario's own limit (kControllerWallClockLimit_s
+/// where it has none) and its control period become the deadlines the solves are counted against.
+MpcBenchmarkCases RunMpcBenchmark(const MpcScenario& scenario, int closed_loop_steps, int cold_repeats,
+                                  double wall_clock_limit_s = kNoWallClockLimit_s);
 /// The line the benchmarks print about the BLAS under MUMPS (LoadedBlasLibrary), with a warning
 /// when it is OpenBLAS: the solves then take 1.15-1.5x longer (docs/mpc.md, "Measured").
 std::string MumpsBlasLine();
