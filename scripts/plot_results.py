@@ -11,6 +11,10 @@ vehicle). Writes RESULTS_DIR/<scenario>/figures/*.png:
   speed.png      the ego's speed and longitudinal acceleration
   gap.png        gap to the relevant vehicle and TTC
   topdown.png    top-down view of the trajectories (ego of each variant, agents of the first)
+  forecasts.png  the relevant vehicle's forecasts by LSTM-MPC and NIO-MPC (as the paper's figure
+                 5) against its true path, at chosen times (forecasts.csv, agents.csv)
+  plan.png       the MPC's planned lateral position and speed at the same times against the
+                 driven ones (plan.csv)
 Needs Debian's python3-matplotlib (/usr/bin/python3).
 """
 import csv
@@ -133,7 +137,109 @@ def plot_scenario(folder):
     ax.legend(fontsize=8)
     ax.set_title(f"{name}: top-down view (grey: surrounding vehicles of {LABELS.get(variants[0], variants[0])})")
     save(fig, "topdown.png")
+
+    forecast_times = chosen_forecast_times(folder, variants, data)
+    if forecast_times:
+        plot_forecasts(folder, variants, data, forecast_times, save)
+        plot_plans(folder, variants, data, forecast_times, save)
     return written
+
+
+def relevant_vehicle(data, variants):
+    """The vehicle most often the ego's relevant one (its leader) over the variants' runs."""
+    counts = {}
+    for v in variants:
+        for i in data[v].get("relevant_id", []):
+            if isinstance(i, float) and i >= 0:
+                counts[int(i)] = counts.get(int(i), 0) + 1
+    return max(counts, key=counts.get) if counts else None
+
+
+def chosen_forecast_times(folder, variants, data):
+    """Forecast times for figures 5: around the first scripted event (1 s before, at it, 1 and
+    2 s after), or spread over the episode when there is none."""
+    import json
+    t = data[variants[0]]["t_s"]
+    if len(t) < 2:
+        return []
+    event_time = None
+    summary = os.path.join(folder, variants[0], "summary.json")
+    if os.path.isfile(summary):
+        with open(summary) as f:
+            events = json.load(f).get("scenario", {}).get("events", [])
+        times = [e.get("time_s") for e in events if isinstance(e.get("time_s"), (int, float))]
+        event_time = min(times) if times else None
+    if event_time is None or not (t[0] <= event_time <= t[-1]):
+        span = t[-1] - t[0]
+        return [round(t[0] + f * span, 1) for f in (0.2, 0.4, 0.6, 0.8)]
+    return [round(x, 1) for x in (event_time - 1.0, event_time, event_time + 1.0, event_time + 2.0) if t[0] <= x <= t[-1]]
+
+
+def rows_at(cols, key, value, tol=1e-6):
+    idx = [i for i, x in enumerate(cols[key]) if abs(x - value) < tol]
+    return {k: [cols[k][i] for i in idx] for k in cols}
+
+
+def plot_forecasts(folder, variants, data, forecast_times, save):
+    name = os.path.basename(folder.rstrip("/"))
+    shown = [v for v in ("lstm", "nio") if v in variants and os.path.isfile(os.path.join(folder, v, "forecasts.csv"))]
+    vehicle = relevant_vehicle(data, variants)
+    if not shown or vehicle is None:
+        return
+    fig, axes = plt.subplots(2, len(shown), figsize=(5.5 * len(shown), 6), squeeze=False)
+    for col, v in enumerate(shown):
+        truth = rows_at(read_csv(os.path.join(folder, v, "agents.csv")), "id", vehicle)
+        fc = rows_at(read_csv(os.path.join(folder, v, "forecasts.csv")), "id", vehicle)
+        axes[0][col].plot(truth["t_s"], truth["speed_mps"], color="k", lw=1.6, label="true")
+        axes[1][col].plot(truth["x_m"], truth["y_m"], color="k", lw=1.6, label="true")
+        shades = plt.cm.viridis([i / max(1, len(forecast_times) - 1) for i in range(len(forecast_times))])
+        xs = []
+        for tf, shade in zip(forecast_times, shades):
+            f = rows_at(fc, "t_s", tf, tol=1e-3)
+            if not f["t_forecast_s"]:
+                continue
+            axes[0][col].plot(f["t_forecast_s"], f["speed_mps"], color=shade, ls="--", label=f"forecast at {tf:g} s")
+            axes[1][col].plot(f["x_m"], f["y_m"], color=shade, ls="--")
+            xs += f["x_m"]
+        if xs:  # the road around the forecasts, not the whole episode
+            pad = 0.1 * (max(xs) - min(xs)) + 5.0
+            axes[1][col].set_xlim(min(xs) - pad, max(xs) + pad)
+        axes[0][col].set_title(f"{name}: {LABELS.get(v, v)}'s forecasts of vehicle {vehicle}")
+        axes[0][col].set_xlabel("t [s]")
+        axes[0][col].set_ylabel("speed [m/s]")
+        axes[1][col].set_xlabel("x along the road [m]")
+        axes[1][col].set_ylabel("y [m]")
+        axes[0][col].legend(fontsize=7)
+    save(fig, "forecasts.png")
+
+
+def plot_plans(folder, variants, data, forecast_times, save):
+    name = os.path.basename(folder.rstrip("/"))
+    shown = [v for v in variants if os.path.isfile(os.path.join(folder, v, "plan.csv"))]
+    if not shown:
+        return
+    fig, axes = plt.subplots(len(shown), 2, figsize=(11, 2.2 * len(shown)), sharex=True, squeeze=False)
+    for row, v in enumerate(shown):
+        d, c = data[v], COLOURS.get(v)
+        plan = read_csv(os.path.join(folder, v, "plan.csv"))
+        axes[row][0].plot(d["t_s"], d["y_m"], color=c, lw=1.6)
+        axes[row][1].plot(d["t_s"], [math.hypot(a, b) for a, b in zip(d["vx_mps"], d["vy_mps"])], color=c, lw=1.6)
+        for tf in forecast_times:
+            p = rows_at(plan, "t_s", tf, tol=1e-3)
+            axes[row][0].plot(p["t_plan_s"], p["y_m"], color="0.3", ls="--", lw=0.9)
+            axes[row][1].plot(p["t_plan_s"], [math.hypot(a, b) for a, b in zip(p["vx_mps"], p["vy_mps"])],
+                              color="0.3", ls="--", lw=0.9)
+        ys = [y for y in finite(d["y_m"]) if math.isfinite(y)]
+        if ys and max(ys) - min(ys) < 2.0:  # as in lateral.png: no micrometre drift blown up
+            mid = 0.5 * (max(ys) + min(ys))
+            axes[row][0].set_ylim(mid - 1.0, mid + 1.0)
+        axes[row][0].set_ylabel(f"{LABELS.get(v, v)}\ny [m]", fontsize=8)
+        axes[row][1].set_ylabel("speed [m/s]", fontsize=8)
+    axes[-1][0].set_xlabel("t [s]")
+    axes[-1][1].set_xlabel("t [s]")
+    fig.suptitle(f"{name}: driven (solid) and planned at {', '.join(f'{t:g}' for t in forecast_times)} s (dashed)",
+                 fontsize=10)
+    save(fig, "plan.png")
 
 
 def main(argv):

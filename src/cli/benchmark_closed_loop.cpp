@@ -352,6 +352,24 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
                   V["fallbacks"].get<int>(), mean("max_rai_gap"), mean("mean_rai_gap"), med("min_gap_m"),
                   mean("max_decel_mps2"));
     }
+    // Efficiency and comfort beside the risk: what a lower risk cost (docs/closed-loop.md).
+    std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "variant", "not completed", "reversed",
+                "completion med", "time lost [s]", "min THW med", "max DRAC", "rms jerk", "jerk sign");
+    std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "", "(of needed)", "", "[s]", "mean", "[s]",
+                "mean [m/s2]", "mean [m/s3]", "chg/s mean");
+    for (const std::string& v : variants) {
+      const auto& V = out["variants"][v];
+      auto stat = [&](const char* k, const char* which) {
+        const auto& x = V["metrics"][k][which];
+        return x.is_null() ? NAN : x.get<double>();
+      };
+      const std::string not_completed = std::to_string(V["lane_change_not_completed"].get<int>()) + " / " +
+                                        std::to_string(V["lane_change_needed"].get<int>());
+      std::printf("%-8s %13s %9d %14.2f %13.2f %12.2f %13.2f %13.2f %12.2f\n", v.c_str(), not_completed.c_str(),
+                  V["lane_change_reversed"].get<int>(), stat("lane_change_completion_s", "median"),
+                  stat("time_lost_s", "mean"), stat("min_thw_s", "median"), stat("max_drac_mps2", "mean"),
+                  stat("rms_jerk_mps3", "mean"), stat("jerk_sign_changes_per_s", "mean"));
+    }
     for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
   }
   return errors.empty() ? kExitOk : kExitFailure;

@@ -53,6 +53,8 @@ int RunMerge(const MergeOptions& o) {
   out["provenance"] = m.provenance;
   // The shards' recorded configuration (the same in all: it is part of the sweep's identity).
   if (!shards.empty() && shards.front().second.contains("config")) out["config"] = shards.front().second["config"];
+  if (!shards.empty() && shards.front().second.contains("depends_on_wall_clock"))
+    out["depends_on_wall_clock"] = shards.front().second["depends_on_wall_clock"];
   out["execution"] = {{"merged_shards", static_cast<int>(shards.size())}, {"shards", m.shard_executions},
                       {"wall_s", wall_s}};
   out["wall_s"] = wall_s;  // total over the shards

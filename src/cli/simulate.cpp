@@ -98,6 +98,20 @@ int RunSimulate(const SimulateOptions& o) {
                   Fmt(d("rms_jerk_mps3"), "%.2f").c_str(), Fmt(d("solve_ms_median"), "%.1f").c_str(),
                   Fmt(d("solve_ms_p99"), "%.1f").c_str(), m["fallbacks"].get<int>());
     }
+  // Efficiency and comfort beside the risk (docs/closed-loop.md).
+  std::printf("\n%-18s %-7s %-11s %10s %10s %9s %9s %9s %9s\n", "scenario", "variant", "lane change", "completion",
+              "time lost", "min THW", "max DRAC", "brake at", "jerk chg");
+  std::printf("%-18s %-7s %-11s %10s %10s %9s %9s %9s %9s\n", "", "", "", "[s]", "[s]", "[s]", "[m/s2]", "[s]", "[1/s]");
+  for (const Scenario& s : resolved)
+    for (const std::string& v : variants) {
+      const auto& m = summary["scenarios"][s.name][v];
+      auto d = [&](const char* k) { return m[k].is_null() ? std::numeric_limits<double>::quiet_NaN() : m[k].get<double>(); };
+      std::printf("%-18s %-7s %-11s %10s %10s %9s %9s %9s %9s\n", s.name.c_str(), v.c_str(),
+                  m["lane_change_outcome"].get<std::string>().c_str(), Fmt(d("lane_change_completion_s"), "%.1f").c_str(),
+                  Fmt(d("time_lost_s"), "%.2f").c_str(), Fmt(d("min_thw_s"), "%.2f").c_str(),
+                  Fmt(d("max_drac_mps2"), "%.2f").c_str(), Fmt(d("braking_onset_delay_s"), "%+.1f").c_str(),
+                  Fmt(d("jerk_sign_changes_per_s"), "%.2f").c_str());
+    }
   std::printf("wrote %s/summary.json and per run timeseries.csv, agents.csv, summary.json\n", o.out_dir.c_str());
   return kExitOk;
 }

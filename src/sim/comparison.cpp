@@ -13,6 +13,7 @@
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
+#include "safelane/safety/surrogate.hpp"
 #include "safelane/sim/oracle_predictor.hpp"
 
 namespace safelane {
@@ -48,6 +49,74 @@ VehicleGeometry GeometryOf(const Scenario& s, int id) {
   for (const AgentSpec& a : s.agents)
     if (a.id == id) return AgentVehicle::For(a.type).geometry;
   return VehicleParameters::Bmw320i().geometry;
+}
+
+// Completion, reversals and outcome of the scenario's lane change (EpisodeMetrics), from the
+// ego's lane (its centre's) and position at each step and the decision layer's record.
+void LaneChangeMetrics(const Scenario& scenario, const Highway& road, double centre_tolerance_m,
+                       const std::vector<StepRecord>& steps, int aborts, EpisodeMetrics& m) {
+  const int source = scenario.ego.lane, target = scenario.ego.target_lane;
+  m.lane_change_needed = target != source;
+  if (!m.lane_change_needed || steps.empty()) return;
+  double settled_at = std::numeric_limits<double>::quiet_NaN();  // start of the present stay, near the centre
+  bool in_target = false, started = false;
+  for (const StepRecord& s : steps) {
+    const bool now_in = s.lane == target;
+    if (in_target && !now_in) ++m.lane_change_reversals;
+    if (!now_in) settled_at = std::numeric_limits<double>::quiet_NaN();
+    if (now_in && !std::isfinite(settled_at) && s.t_s >= scenario.ego.target_lane_time_s &&
+        std::abs(s.ego.y_m - road.LaneCenterY(target)) < centre_tolerance_m)
+      settled_at = s.t_s;
+    in_target = now_in;
+    started = started || s.decision_rule == "started";
+  }
+  m.lane_change_completion_s = settled_at - scenario.ego.target_lane_time_s;  // NaN unless settled
+  m.lane_change_completed = std::isfinite(m.lane_change_completion_s);
+  if (m.lane_change_completed) m.lane_change_outcome = "completed";
+  else if (in_target || steps.back().decision == "changing") m.lane_change_outcome = "unfinished";
+  else if (m.lane_change_reversals > 0) m.lane_change_outcome = "reversed";
+  else if (aborts > 0) m.lane_change_outcome = "aborted";
+  else m.lane_change_outcome = started ? "unfinished" : "not-started";
+}
+
+// Chatter of the applied acceleration command (EpisodeMetrics::jerk_sign_changes_per_s).
+void CommandSmoothness(const std::vector<StepRecord>& steps, double dt, EpisodeMetrics& m) {
+  int sign_changes = 0, last_sign = 0;
+  double d2_sq = 0.0;
+  for (std::size_t k = 1; k < steps.size(); ++k) {
+    const double jerk = (steps[k].command.accel_mps2 - steps[k - 1].command.accel_mps2) / dt;
+    const int sign = jerk > kChatterDeadband_mps3 ? 1 : jerk < -kChatterDeadband_mps3 ? -1 : 0;
+    if (sign != 0 && last_sign != 0 && sign != last_sign) ++sign_changes;
+    if (sign != 0) last_sign = sign;
+    if (k + 1 < steps.size()) {
+      const double d2 = steps[k + 1].command.accel_mps2 - 2.0 * steps[k].command.accel_mps2 + steps[k - 1].command.accel_mps2;
+      d2_sq += d2 * d2;
+    }
+  }
+  const double duration = steps.size() > 1 ? steps.back().t_s - steps.front().t_s : 0.0;
+  m.jerk_sign_changes_per_s = duration > 0 ? sign_changes / duration : 0.0;
+  m.accel_second_difference_rms_mps2 = steps.size() > 2 ? std::sqrt(d2_sq / (steps.size() - 2)) : 0.0;
+}
+
+// Distance, time lost against the desired speed, and the braking onset after the leader's
+// scripted brake event (EpisodeMetrics).
+void EfficiencyMetrics(const Scenario& scenario, const std::vector<StepRecord>& steps, EpisodeMetrics& m) {
+  if (steps.size() < 2) return;
+  const double duration = steps.back().t_s - steps.front().t_s;
+  m.distance_m = steps.back().ego.x_m - steps.front().ego.x_m;
+  m.time_lost_s = duration - m.distance_m / scenario.ego.desired_speed_mps;
+  for (const ScriptedEvent& e : scenario.events) {
+    if (e.kind != ScriptedEvent::Kind::kBrake) continue;
+    // The event counts when the braking vehicle was the ego's leader when it began to brake.
+    const auto at_event = std::find_if(steps.begin(), steps.end(), [&](const StepRecord& s) { return s.t_s >= e.time_s - 1e-9; });
+    if (at_event == steps.end() || at_event->relevant_id != e.agent_id) continue;
+    const auto braking = [](const StepRecord& s) { return s.command.accel_mps2 <= -kBrakingOnsetDecel_mps2; };
+    auto onset = std::find_if(at_event, steps.end(), braking);
+    if (onset == steps.end()) break;
+    while (onset != steps.begin() && braking(*(onset - 1))) --onset;  // braking that began before the event
+    m.braking_onset_delay_s = onset->t_s - e.time_s;
+    break;
+  }
 }
 
 }  // namespace
@@ -123,6 +192,8 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     }
     std::vector<VehicleTrack> actual;
     double best_gap = kNoLeaderGap;
+    const RecordRow* leader_row = nullptr;
+    VehicleGeometry leader_geometry;
     const TrajectoryPoint ego_point = ego_row.point;
     for (std::size_t i = in.begin + 1; i < in.end; ++i) {
       const RecordRow& r = rows[i];
@@ -138,12 +209,19 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
         if (gap < best_gap) {
           best_gap = gap;
           s.relevant_id = r.id;
+          leader_row = &r;
+          leader_geometry = track.geometry;
           const double closing = ego_point.speed_mps - r.point.speed_mps;
           s.gap_m = gap;
           s.ttc_s = closing > 0 ? std::max(gap, 0.0) / closing : std::numeric_limits<double>::infinity();
         }
       }
       actual.push_back(std::move(track));
+    }
+    if (leader_row) {
+      const SurrogateSample sur = SurrogateAt(s.t_s, ego_point, ego_geom, leader_row->point, leader_geometry);
+      s.thw_s = sur.thw_s;
+      s.drac_mps2 = sur.drac_mps2;
     }
     const RiskSample risk = RiskAt(s.t_s, ego_point, ego_geom, actual, *model);
     s.rai_gap_actual = risk.rai_gap;
@@ -160,6 +238,7 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     s.mpc_status = ToString(l.stats.status);
     s.fallback = ToString(l.stats.fallback);
     s.decision = l.decision;
+    s.decision_rule = l.decision_rule;
 
     // The forecast made at t_k against what happened at t_k + j dt.
     double ade = 0.0;
@@ -193,6 +272,8 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     m.mean_rai_gap_predicted += s.rai_gap_predicted;
     if (std::isfinite(s.gap_m)) m.min_gap_m = std::min(m.min_gap_m, s.gap_m);
     m.min_ttc_s = std::min(m.min_ttc_s, s.ttc_s);
+    m.min_thw_s = std::min(m.min_thw_s, s.thw_s);
+    m.max_drac_mps2 = std::max(m.max_drac_mps2, s.drac_mps2);
     speed_sum += ego_row.point.speed_mps;
     solve_ms.push_back(s.solve_ms);
     iterations.push_back(s.iterations);
@@ -205,10 +286,6 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
       ++m.mpc_faults[ToString(l.stats.status)];
     }
     if (l.prediction_faults > 0) ++m.prediction_fault_steps;
-    if (!std::isfinite(m.lane_change_completion_s) && scenario.ego.target_lane != scenario.ego.lane &&
-        s.t_s >= scenario.ego.target_lane_time_s && s.lane == scenario.ego.target_lane &&
-        std::abs(s.ego.y_m - road.LaneCenterY(scenario.ego.target_lane)) < options.lane_centre_tolerance_m)
-      m.lane_change_completion_s = s.t_s - scenario.ego.target_lane_time_s;
     run.steps.push_back(std::move(s));
   }
   // Longitudinal deceleration and jerk of the applied acceleration command (the plant holds it).
@@ -241,7 +318,11 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   m.solve_ms_p99 = Quantile(solve_ms, 0.99);
   m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
   m.iterations_median = Quantile(iterations, 0.5);
+  run.log = controller.log();
   m.lane_change_aborts = controller.aborts();
+  LaneChangeMetrics(scenario, road, options.lane_centre_tolerance_m, run.steps, controller.aborts(), m);
+  CommandSmoothness(run.steps, dt, m);
+  EfficiencyMetrics(scenario, run.steps, m);
   m.termination = run.episode.termination;
   m.left_road = run.episode.left_road;
   m.wall_s = run.episode.wall_s;
@@ -263,6 +344,17 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"max_decel_mps2", m.max_decel_mps2},
           {"rms_jerk_mps3", m.rms_jerk_mps3},
           {"lane_change_completion_s", num(m.lane_change_completion_s)},
+          {"lane_change_needed", m.lane_change_needed},
+          {"lane_change_completed", m.lane_change_completed},
+          {"lane_change_reversals", m.lane_change_reversals},
+          {"lane_change_outcome", m.lane_change_outcome},
+          {"min_thw_s", num(m.min_thw_s)},
+          {"max_drac_mps2", num(m.max_drac_mps2)},
+          {"time_lost_s", m.time_lost_s},
+          {"distance_m", m.distance_m},
+          {"braking_onset_delay_s", num(m.braking_onset_delay_s)},
+          {"jerk_sign_changes_per_s", m.jerk_sign_changes_per_s},
+          {"accel_second_difference_rms_mps2", m.accel_second_difference_rms_mps2},
           {"mean_speed_mps", m.mean_speed_mps},
           {"prediction_ade_m", num(m.prediction_ade_m)},
           {"prediction_fde_m", num(m.prediction_fde_m)},
@@ -282,26 +374,67 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"realtime_factor", m.realtime_factor}};
 }
 
+void WriteForecastsCsv(const std::string& path, const std::vector<MpcStepLog>& log) {
+  WriteFileAtomically(path, [&](std::ostream& os) {
+    os << "t_s,id,t_forecast_s,x_m,y_m,heading_rad,speed_mps\n";
+    char buf[256];
+    for (const MpcStepLog& l : log)
+      for (const VehicleTrack& track : l.predictions)
+        for (const TrajectoryPoint& p : track.trajectory.points()) {
+          std::snprintf(buf, sizeof buf, "%.10g,%d,%.10g,%.10g,%.10g,%.8g,%.8g\n", l.t_s, track.id, p.t_s, p.x_m, p.y_m,
+                        p.heading_rad, p.speed_mps);
+          os << buf;
+        }
+  });
+}
+
+void WritePlanCsv(const std::string& path, const std::vector<MpcStepLog>& log) {
+  WriteFileAtomically(path, [&](std::ostream& os) {
+    os << "t_s,k,t_plan_s,x_m,y_m,heading_rad,vx_mps,vy_mps,yaw_rate_radps,steering_rad,accel_mps2,mpc_status,fallback\n";
+    char buf[384];
+    for (const MpcStepLog& l : log) {
+      const Eigen::Index stages = std::min<Eigen::Index>(l.plan_times_s.size(), l.plan_states.rows());
+      const std::string status = ToString(l.stats.status), fallback = ToString(l.stats.fallback);
+      for (Eigen::Index k = 0; k < stages; ++k) {
+        const auto x = l.plan_states.row(k);
+        int n = std::snprintf(buf, sizeof buf, "%.10g,%d,%.10g,%.10g,%.10g,%.8g,%.8g,%.8g,%.8g,", l.t_s, static_cast<int>(k),
+                              l.plan_times_s(k), x(DynamicBicycle::kX), x(DynamicBicycle::kY), x(DynamicBicycle::kPsi),
+                              x(DynamicBicycle::kVx), x(DynamicBicycle::kVy), x(DynamicBicycle::kR));
+        if (k < l.plan_inputs.rows())
+          n += std::snprintf(buf + n, sizeof buf - n, "%.8g,%.8g", l.plan_inputs(k, 0), l.plan_inputs(k, 1));
+        else
+          n += std::snprintf(buf + n, sizeof buf - n, ",");
+        std::snprintf(buf + n, sizeof buf - n, ",%s,%s\n", status.c_str(), fallback.c_str());
+        os << buf;
+      }
+    }
+  });
+}
+
 void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const VariantRun& run,
                          const ComparisonOptions& options) {
   std::filesystem::create_directories(dir);
   WriteFileAtomically(dir + "/timeseries.csv", [&](std::ostream& os) {
     os << "t_s,x_m,y_m,heading_rad,vx_mps,vy_mps,lane,steering_rad,accel_mps2,rai_gap_actual,rai_gap_predicted,"
           "rai_field_actual,rai_field_predicted,relevant_id,gap_m,ttc_s,solve_ms,iterations,mpc_status,fallback,"
-          "decision,prediction_ade_m,attempts,last_start,obstacles_in_nlp,obstacles_omitted,reference_speed_mps\n";
-    char buf[640];
+          "decision,prediction_ade_m,attempts,last_start,obstacles_in_nlp,obstacles_omitted,reference_speed_mps,"
+          "decision_rule,thw_s,drac_mps2\n";
+    char buf[768];
     for (const StepRecord& s : run.steps) {
       std::snprintf(buf, sizeof buf,
-                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d,%.6g\n",
+                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d,%.6g,%s,%.6g,%.6g\n",
                     s.t_s, s.ego.x_m, s.ego.y_m, s.ego.heading_rad, s.ego.vx_mps, s.ego.vy_mps, s.lane,
                     s.command.steering_rad, s.command.accel_mps2, s.rai_gap_actual, s.rai_gap_predicted,
                     s.rai_field_actual, s.rai_field_predicted, s.relevant_id, s.gap_m, s.ttc_s, s.solve_ms,
                     s.iterations, s.mpc_status.c_str(), s.fallback.c_str(), s.decision.c_str(), s.prediction_ade_m, s.attempts, s.last_start.c_str(),
-                    s.obstacles_in_nlp, s.obstacles_omitted, s.reference_speed_mps);
+                    s.obstacles_in_nlp, s.obstacles_omitted, s.reference_speed_mps, s.decision_rule.c_str(), s.thw_s,
+                    s.drac_mps2);
       os << buf;
     }
   });
   WriteEpisodeCsv(dir + "/agents.csv", run.episode);
+  WriteForecastsCsv(dir + "/forecasts.csv", run.log);
+  WritePlanCsv(dir + "/plan.csv", run.log);
   nlohmann::json j = EpisodeSummaryJson(scenario, run.episode);
   j["variant"] = run.variant;
   j["predictor"] = run.predictor;

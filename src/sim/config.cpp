@@ -320,6 +320,7 @@ void Fields(V& v, Ref<V, MpcControllerOptions> s) {
   v("obstacle_range_m", s.obstacle_range_m);
   v("abort_safe_distance_fraction", s.abort_safe_distance_fraction);
   v("abort_check_step_s", s.abort_check_step_s);
+  v("commit_after_crossing", s.commit_after_crossing);
   v("max_plausible_speed_mps", s.max_plausible_speed_mps);
   v("confine_to_lanes", s.confine_to_lanes);
   v("lane_overhang_m", s.lane_overhang_m);

@@ -140,6 +140,7 @@ void MpcController::Reset() {
   if (mpc_) mpc_->Reset();
   if (factory_) predictor_.reset();  // the next episode's world may differ
   manoeuvre_.reset();
+  committed_ = false;
   plan_shortfall_m_ = 0.0;
   lane_ = 0;
   next_plan_s_ = 0.0;
@@ -219,28 +220,40 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
   };
 
   if (manoeuvre_) {
-    const auto abort_change = [&] {
+    const auto abort_change = [&](const char* rule) {
       manoeuvre_.reset();
+      committed_ = false;
       ++aborts_;
       log.decision = "aborted";
+      log.decision_rule = rule;
       next_plan_s_ = t + 4.0 * options_.replan_period_s;  // let the situation settle before retrying
     };
-    if (plan_shortfall_m_ > 0.5 * road.lane_width_m()) {
+    if (options_.commit_after_crossing && !committed_ &&
+        (road.LaneAt(obs.ego.y_m) == manoeuvre_target_lane_ || road.LaneAt(LateralStopY(obs)) == manoeuvre_target_lane_)) {
+      // The point of no return (MpcControllerOptions::commit_after_crossing): the centre is
+      // across the marking, or will be before the car can stop its lateral motion.
+      committed_ = true;
+      log.decision_rule = "committed";
+    }
+    if (!committed_ && plan_shortfall_m_ > 0.5 * road.lane_width_m()) {
       // The MPC turned back: its last plan ends more than half a lane short of the path, toward
       // the source lane (its keep-out constraints, with the full Gipps distance, would not let
       // it in). Completing the change now would hand it a target lane it is leaving.
-      abort_change();
+      abort_change("abort-mpc-turned-back");
     } else if (t >= manoeuvre_->lane_change_end_time_s() && occupied == manoeuvre_target_lane_ &&
                (!options_.confine_to_lanes || InLaneCorridor(road, obs, manoeuvre_target_lane_))) {
       // The path has ended and the ego is in the target lane: keep that lane from now on.
       lane_ = manoeuvre_target_lane_;
       manoeuvre_.reset();
+      committed_ = false;
       log.decision = "keep-lane";
-    } else if ((occupied == manoeuvre_source_lane_ ||
+      log.decision_rule = "completed";
+    } else if (!committed_ &&
+               (occupied == manoeuvre_source_lane_ ||
                 (options_.confine_to_lanes && !InLaneCorridor(road, obs, manoeuvre_target_lane_))) &&
                RemainingMargin(obs, predicted) < 0.0) {
       // Not yet across and the gap is closing on the new predictions: give the change up.
-      abort_change();
+      abort_change("abort-gap-closing");
     } else {
       log.decision = "changing";
     }
@@ -263,8 +276,10 @@ void MpcController::Decide(const EgoObservation& obs, const std::vector<VehicleT
         plan_shortfall_m_ = 0.0;
         manoeuvre_source_lane_ = lane_;
         manoeuvre_target_lane_ = next_lane;
+        committed_ = false;
         ++changes_started_;
         log.decision = "changing";
+        log.decision_rule = "started";
       } else {
         log.decision = "waiting-for-gap";
       }
@@ -313,7 +328,8 @@ bool MpcController::InLaneCorridor(const Highway& road, const EgoObservation& ob
 }
 
 std::pair<int, int> MpcController::DecisionLanes() const {
-  // lane_ stays the source lane until a change completes.
+  // lane_ stays the source lane until a change completes; a committed change has left it.
+  if (manoeuvre_ && committed_) return {manoeuvre_target_lane_, manoeuvre_target_lane_};
   const int target = manoeuvre_ ? manoeuvre_target_lane_ : lane_;
   return {std::min(lane_, target), std::max(lane_, target)};
 }
@@ -344,14 +360,21 @@ void MpcController::ConfineToLanes(const Highway& road, const EgoObservation& ob
   const int body_right = lane_at(std::min(y_lo, y_lo - 0.5 * ego_width_m + inset));
   const int body_left = lane_at(std::max(y_hi, y_hi + 0.5 * ego_width_m - inset));
   const auto [given_lo, given_hi] = DecisionLanes();
-  const int a = std::min(given_lo, body_right);
-  const int b = std::max(given_hi, body_left);
+  // A committed change may not go back: the part of the body still over the source lane does
+  // not widen the corridor toward it; only the room the car needs to stop a lateral motion
+  // toward the source lane is given (below), so the first solves stay feasible.
+  const bool back_is_right = committed_ && manoeuvre_source_lane_ < manoeuvre_target_lane_;
+  const bool back_is_left = committed_ && manoeuvre_source_lane_ > manoeuvre_target_lane_;
+  const int a = back_is_right ? given_lo : std::min(given_lo, body_right);
+  const int b = back_is_left ? given_hi : std::max(given_hi, body_left);
   const double half_lane = 0.5 * road.lane_width_m();
   // A car beyond these (the plant strays from the plan) may stay where it is but not go farther
   // out: the problem widens its bounds to the present Y only. Widening by the car's outward
   // lateral speed instead lets it walk out of its lane step by step (it did).
-  const double lo = road.LaneCenterY(a) - half_lane + reach;
-  const double hi = road.LaneCenterY(b) + half_lane - reach;
+  double lo = road.LaneCenterY(a) - half_lane + reach;
+  double hi = road.LaneCenterY(b) + half_lane - reach;
+  if (back_is_right) lo = std::min(lo, y_lo);
+  if (back_is_left) hi = std::max(hi, y_hi);
   // A car wider than its lane (less the overhang) gets its lane centre: min < max must hold.
   const double mid = 0.5 * (lo + hi);
   const double min_y = std::max(road_min_y_m_, std::min(lo, mid - 1e-3));
@@ -408,6 +431,9 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
     sol = mpc_->Solve(obs.time_s, mpc_->StateVector(obs.ego), obs.last_input, ref, log.predictions);
   }
   log.stats = sol.stats;
+  log.plan_times_s = sol.times_s;
+  log.plan_states = sol.states;
+  log.plan_inputs = sol.inputs;
   if (manoeuvre_ && sol.states.rows() > 0 && std::isfinite(sol.states(sol.states.rows() - 1, DynamicBicycle::kY))) {
     const int last = static_cast<int>(sol.states.rows()) - 1;
     const double toward_target = manoeuvre_target_lane_ > manoeuvre_source_lane_ ? 1.0 : -1.0;

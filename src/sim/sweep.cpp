@@ -168,7 +168,9 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
       "max_rai_gap", "mean_rai_gap", "max_rai_field", "mean_rai_field", "max_rai_gap_predicted", "min_gap_m",
       "min_ttc_s", "max_decel_mps2", "rms_jerk_mps3", "lane_change_completion_s", "mean_speed_mps",
       "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks",
-      "realtime_factor"};  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
+      "realtime_factor",  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
+      "lane_change_reversals", "min_thw_s", "max_drac_mps2", "time_lost_s", "distance_m", "braking_onset_delay_s",
+      "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2"};  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
   return names;
 }
 
@@ -206,7 +208,7 @@ json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, co
     for (const auto& [i, j] : records)
       if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
     for (const std::string& v : id.variants) {
-      int n = 0, collisions = 0, fallbacks = 0;
+      int n = 0, collisions = 0, fallbacks = 0, needed = 0, completed = 0, reversed = 0;
       std::map<std::string, std::vector<double>> values;
       for (const auto& [i, j] : records) {
         if (!j.at("variants").contains(v)) continue;
@@ -214,12 +216,26 @@ json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, co
         ++n;
         collisions += m.at("collision").get<bool>() ? 1 : 0;
         fallbacks += m.at("fallbacks").get<int>();
+        if (m.value("lane_change_needed", false)) {  // absent in records of older versions
+          ++needed;
+          completed += m.at("lane_change_completed").get<bool>() ? 1 : 0;
+          reversed += m.at("lane_change_reversals").get<int>() > 0 ? 1 : 0;
+        }
         for (const std::string& k : SweepAggregatedMetrics())
           values[k].push_back(m.at(k).is_null() ? std::numeric_limits<double>::quiet_NaN() : m[k].get<double>());
       }
       json metrics = json::object();
       for (const std::string& k : SweepAggregatedMetrics()) metrics[k] = SummaryStatistics(values[k]);
-      out["variants"][v] = {{"episodes", n}, {"collisions", collisions}, {"fallbacks", fallbacks}, {"metrics", metrics}};
+      // Lane changes: of the episodes that needed one, how many ended completed, how many
+      // did not (completion_s is averaged over the completed ones only), how many reversed.
+      out["variants"][v] = {{"episodes", n},
+                            {"collisions", collisions},
+                            {"fallbacks", fallbacks},
+                            {"lane_change_needed", needed},
+                            {"lane_change_completed", completed},
+                            {"lane_change_not_completed", needed - completed},
+                            {"lane_change_reversed", reversed},
+                            {"metrics", metrics}};
     }
   } catch (const json::exception& e) {
     throw InputError(source, 0, std::string("malformed episode record: ") + e.what());

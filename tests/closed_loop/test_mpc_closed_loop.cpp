@@ -141,9 +141,12 @@ TEST_CASE("a lane change the MPC turns back from is aborted, not completed in a 
   // confined it to lane 3 while moving out of it at 2 m/s: 7 fallback steps (commit 36d681a).
   // Without car following, as found: with it the reference slows for that leader during the
   // change and the MPC does not turn back.
+  // The crossing came before the turn-back: this is the rule before the point of no return,
+  // tested with the commitment off (the next test has it on).
   const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
   ComparisonOptions o = Options();
   o.controller.follow_leader = false;
+  o.controller.commit_after_crossing = false;
   const VariantRun run = RunVariant(s, "cv", o);
   CHECK_FALSE(run.metrics.collision);
   CHECK(run.metrics.fallbacks == 0);

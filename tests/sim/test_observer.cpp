@@ -54,11 +54,13 @@ TEST_CASE("Histories are sampled at the given period with the given length", "[u
 
 TEST_CASE("Backfill gives full constant-velocity histories at the start", "[unit][sim]") {
   TrafficWorld w = MakeTrafficWorld(BuiltinScenario("lane-change"));
-  Observer obs;  // defaults: 0.2 s, 16 samples, backfill
+  Observer obs;  // defaults: 0.1 s, 31 samples (3 s of history and the present), backfill
+  REQUIRE(obs.options().sample_period_s == 0.1);
+  REQUIRE(obs.options().history_length == 31);
   obs.Observe(w);
   const PredictionScene s = obs.Scene(w);
   for (const AgentHistory& h : s.agents) {
-    REQUIRE(h.samples.size() == 16);
+    REQUIRE(h.samples.size() == 31);
     const double v = h.present().state.speed_mps;
     CHECK(h.samples[0].state.t_s == Approx(-3.0));
     CHECK(h.samples[0].state.x_m == Approx(h.present().state.x_m - 3.0 * v));

@@ -51,6 +51,9 @@ struct StepRecord {
   std::string mpc_status;
   std::string fallback;
   std::string decision;
+  std::string decision_rule;  ///< MpcStepLog::decision_rule: which rule changed the decision at this step
+  double thw_s = std::numeric_limits<double>::infinity();  ///< time headway to the relevant vehicle
+  double drac_mps2 = 0.0;     ///< deceleration rate to avoid the crash behind the relevant vehicle
   double prediction_ade_m = std::numeric_limits<double>::quiet_NaN();  ///< this step's forecast against what happened
   double reference_speed_mps = std::numeric_limits<double>::quiet_NaN();  ///< the MPC reference's speed (car following)
 };
@@ -64,7 +67,34 @@ struct EpisodeMetrics {
   double min_ttc_s = std::numeric_limits<double>::infinity();
   double max_decel_mps2 = 0.0;
   double rms_jerk_mps3 = 0.0;
-  double lane_change_completion_s = std::numeric_limits<double>::quiet_NaN();  ///< from the target-lane request; NaN: none needed or not done
+  /// From the target-lane request to the start of the final stay in the target lane, within
+  /// lane_centre_tolerance_m of its centre; NaN when no change was needed or it did not end
+  /// there (lane_change_outcome says which).
+  double lane_change_completion_s = std::numeric_limits<double>::quiet_NaN();
+  bool lane_change_needed = false;     ///< the scenario's target lane differs from the start lane
+  bool lane_change_completed = false;  ///< finite lane_change_completion_s
+  /// Entries of the ego's centre into the target lane that were followed by a return out of it.
+  int lane_change_reversals = 0;
+  /// "not-needed", "completed", "reversed" (back out of the target lane and not in it at the
+  /// end), "aborted" (changes started and given up before the marking), "not-started" (the
+  /// planner never found a gap), "unfinished" (in the target lane at the end but not yet within
+  /// the centre tolerance, or still changing).
+  std::string lane_change_outcome = "not-needed";
+  double min_thw_s = std::numeric_limits<double>::infinity();  ///< time headway to the relevant vehicle
+  double max_drac_mps2 = 0.0;          ///< deceleration rate to avoid a crash (Cooper & Ferguson 1976)
+  /// Efficiency: the episode's duration less the time the distance driven takes at the desired
+  /// speed (0 for a car that drove at its desired speed throughout; more for slower driving).
+  double time_lost_s = 0.0;
+  double distance_m = 0.0;             ///< along the road (x) over the episode
+  /// The ego's braking onset after its leader's scripted brake event: the first command at or
+  /// below -kBrakingOnsetDecel_mps2 at or after the event, less the event's time; NaN when no
+  /// leader brakes by script or the ego never brakes that hard. Negative: it braked before.
+  double braking_onset_delay_s = std::numeric_limits<double>::quiet_NaN();
+  /// Chatter of the acceleration command: sign changes of its first difference per second
+  /// (differences below kChatterDeadband_mps3 count as no change) and the RMS of its second
+  /// difference a_{k+1} - 2 a_k + a_{k-1}.
+  double jerk_sign_changes_per_s = 0.0;
+  double accel_second_difference_rms_mps2 = 0.0;
   double mean_speed_mps = 0.0;
   double prediction_ade_m = std::numeric_limits<double>::quiet_NaN();  ///< mean over steps and vehicles, over the MPC horizon
   double prediction_fde_m = std::numeric_limits<double>::quiet_NaN();  ///< at the horizon's end
@@ -86,12 +116,22 @@ struct EpisodeMetrics {
   double realtime_factor = 0.0;  ///< simulated seconds per wall second
 };
 
+/// Braking counts as begun at this command (EpisodeMetrics::braking_onset_delay_s): beyond the
+/// +-0.5 m/s^2 of car following and speed keeping, below the 2-3 m/s^2 of a firm stop.
+constexpr double kBrakingOnsetDecel_mps2 = 1.0;
+/// A jerk below this is no change of direction (EpisodeMetrics::jerk_sign_changes_per_s): the
+/// solver's tolerance moves a held command by ~1e-4 m/s^2 a step, i.e. 1e-3 m/s^3.
+constexpr double kChatterDeadband_mps3 = 0.01;
+
 struct VariantRun {
   std::string variant;
   std::string predictor;
   EpisodeResult episode;
   std::vector<StepRecord> steps;
   EpisodeMetrics metrics;
+  /// The controller's record of every step: the forecasts it planned against and its plan
+  /// (forecasts.csv and plan.csv of WriteVariantOutputs).
+  std::vector<MpcStepLog> log;
 };
 
 /// The predictor of a variant ("lstm", "nio", "cv", "oracle"); the oracle needs the episode's
@@ -103,8 +143,17 @@ std::string VariantPredictorName(const std::string& variant, const std::string& 
 VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options = {});
 
 nlohmann::json MetricsJson(const EpisodeMetrics& m);
-/// timeseries.csv (StepRecord per row), agents.csv (every vehicle, WriteEpisodeCsv) and
-/// summary.json (metrics, episode summary, provenance) into `dir` (created).
+/// forecasts.csv: one row per control step, vehicle and horizon point:
+/// t_s (when the forecast was made), id, t_forecast_s, x_m, y_m, heading_rad, speed_mps.
+void WriteForecastsCsv(const std::string& path, const std::vector<MpcStepLog>& log);
+/// plan.csv: one row per control step and stage k = 0..N: t_s, k, t_plan_s, the planned state
+/// (x_m, y_m, heading_rad, vx_mps, vy_mps, yaw_rate_radps) and the input applied from that stage
+/// (steering_rad, accel_mps2; empty at k = N), and the step's mpc_status and fallback.
+void WritePlanCsv(const std::string& path, const std::vector<MpcStepLog>& log);
+/// timeseries.csv (StepRecord per row), agents.csv (every vehicle, WriteEpisodeCsv),
+/// forecasts.csv and plan.csv (per control step, the forecast of every vehicle the MPC saw and
+/// its planned ego trajectory; WriteForecastsCsv, WritePlanCsv) and summary.json (metrics,
+/// episode summary, provenance) into `dir` (created). docs/data-formats.md describes the files.
 void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const VariantRun& run,
                          const ComparisonOptions& options);
 

@@ -10,7 +10,10 @@
 //      crossed into the target lane: on every step the rest of the planned path is checked
 //      against the new predictions, and the change is given up when some vehicle it overlaps
 //      would come closer than abort_safe_distance_fraction of the Gipps distance (hysteresis:
-//      the planner accepted it with the full distance plus a buffer);
+//      the planner accepted it with the full distance plus a buffer); once the ego's centre has
+//      crossed the marking into the target lane, or cannot stop before it (the point of no return,
+//      MpcControllerOptions::commit_after_crossing) the change is no longer aborted: the source
+//      lane leaves the MPC's corridor and the target lane's traffic is handled longitudinally;
 //   3. the nonlinear MPC (dynamic bicycle, Gipps keep-out constraints against the predictions)
 //      tracks that reference; its first input is applied. Solver trouble falls back as the MPC
 //      documents (shifted plan, or braking in lane) and is logged.
@@ -49,6 +52,20 @@ struct MpcControllerOptions {
   double obstacle_range_m = 150.0;  ///< vehicles farther than this (along x) are not given to the MPC
   double abort_safe_distance_fraction = 0.7;  ///< abort below this share of the safe distance (project choice)
   double abort_check_step_s = 0.2;  ///< spacing of the abort check along the rest of the path
+  /// The point of no return of a lane change: once the ego's centre is across the lane marking
+  /// (Highway::LaneAt of its centre is the target lane), or would cross it before the car could
+  /// stop its lateral motion (LateralStopY: y'^2 / (2 a_y,max) + 0.2 s of y'; an abort just
+  /// short of the marking carried the centre 0.1 m across it and back), the change is
+  /// committed. It is no longer
+  /// aborted, the MPC's lateral bounds leave out the source lane (the car may not go back
+  /// farther than it is), and a closing gap in the target lane is resolved longitudinally, by
+  /// the keep-out constraints and car following (follow_leader). Why: past the marking the car
+  /// is more in the target lane than in the source lane and the vehicles there have begun to
+  /// react to it; going back means a second crossing of the same marking, which drivers do not
+  /// do (a change "undone" after 2-3 s in the target lane decided the comparison in the base
+  /// lane change before this rule: docs/closed-loop.md). false: aborts allowed until the change
+  /// completes (the toolkit before 2026-12-20).
+  bool commit_after_crossing = true;
   /// A predicted track is rejected (and replaced by a constant-velocity prediction from the
   /// vehicle's observed present) when the predictor throws (all tracks of the step), returns
   /// the wrong number of tracks, a point is non-finite, its times are not the MPC's grid,
@@ -98,6 +115,12 @@ struct MpcStepLog {
   VehicleState ego;                ///< the plant's state the controller planned from
   SolveStats stats;
   std::string decision;            ///< "keep-lane", "changing", "waiting-for-gap", "aborted"
+  /// Which rule changed the decision at this step (empty: none did): "started" (the planner's
+  /// plan was accepted), "abort-gap-closing" (RemainingMargin below zero before the point of
+  /// no return), "abort-mpc-turned-back" (the MPC's plan ended over half a lane short of the
+  /// path), "committed" (the centre crossed into the target lane), "completed" (the path ended
+  /// with the car settled in the target lane).
+  std::string decision_rule;
   int reference_lane = 0;          ///< lane whose centre the reference ends in
   double rai_gap_predicted = 0.0;  ///< max over the horizon: planned ego vs predicted obstacles
   double rai_field_predicted = 0.0;
@@ -106,6 +129,11 @@ struct MpcStepLog {
   int prediction_faults = 0;       ///< tracks the predictor got wrong (non-finite, absurd), replaced by constant velocity
   std::string prediction_fault;    ///< what was wrong with the first of them
   double reference_speed_mps = 0.0;  ///< the speed the MPC's reference asked for (FollowingSpeed)
+  /// The MPC's plan at this step (MpcSolution: times t0 + k dt, (N+1) x 6 dynamic-bicycle
+  /// states, N x 2 inputs [steering, acceleration]): what it intended, or the fallback's plan.
+  Eigen::VectorXd plan_times_s;
+  Eigen::MatrixXd plan_states;
+  Eigen::MatrixXd plan_inputs;
 };
 
 class MpcController : public EgoController {
@@ -138,8 +166,8 @@ class MpcController : public EgoController {
   /// Smallest (centre gap - fraction x safe distance) along the rest of the manoeuvre against
   /// the predicted vehicles it overlaps laterally; +inf when none.
   double RemainingMargin(const EgoObservation& obs, const std::vector<VehicleTrack>& predicted) const;
-  /// The lanes the decision layer gives the MPC, lowest and highest: the kept lane, or source
-  /// and target of a change.
+  /// The lanes the decision layer gives the MPC, lowest and highest: the kept lane, source and
+  /// target of a change, or the target alone once the change is committed.
   std::pair<int, int> DecisionLanes() const;
   /// Sets the MPC's Y bounds for this step (options_.confine_to_lanes).
   void ConfineToLanes(const Highway& road, const EgoObservation& obs);
@@ -164,6 +192,7 @@ class MpcController : public EgoController {
   double plan_shortfall_m_ = 0.0;
   int manoeuvre_source_lane_ = 0;
   int manoeuvre_target_lane_ = 0;
+  bool committed_ = false;        ///< the change being driven is past its point of no return
   int lane_ = 0;                  ///< the lane the ego is keeping (or leaving)
   double next_plan_s_ = 0.0;
   int changes_started_ = 0;

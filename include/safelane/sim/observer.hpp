@@ -15,8 +15,14 @@
 namespace safelane {
 
 struct ObserverOptions {
-  double sample_period_s = 0.2;     ///< 5 Hz, the networks' rate (METHODS.md sec. 7: 10 Hz downsampled to 5 Hz)
-  int history_length = 16;          ///< samples kept, the present included (3 s of history at 5 Hz)
+  /// 10 Hz: V2V messages come at up to 10 Hz (SAE J2735 basic safety messages, ETSI CAMs), the
+  /// control rate. The networks take 5 Hz (METHODS.md sec. 7) and resample the history at
+  /// present - 0.2 k s (ResampleHistory), exactly the 10 Hz samples. Sampled at 5 Hz, every
+  /// other control step planned against a forecast made from data 0.1 s older, and the
+  /// commands of LSTM-, NIO- and CV-MPC zigzagged with a 0.2 s period (docs/closed-loop.md,
+  /// "Smooth commands").
+  double sample_period_s = 0.1;
+  int history_length = 31;          ///< samples kept, the present included (3 s of history at 10 Hz)
   double range_m = 200.0;           ///< V2V range, centre to centre (project choice; DSRC reaches ~300 m)
   double position_noise_m = 0.0;    ///< standard deviation of x and y noise
   double speed_noise_mps = 0.0;     ///< standard deviation of speed noise

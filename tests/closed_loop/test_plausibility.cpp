@@ -1,0 +1,136 @@
+// What a reviewer would reject in a closed loop, as tests (docs/closed-loop.md, "Plausibility"):
+// a lane change undone after the car crossed the marking, commands that zigzag from step to
+// step, a lane change that neither completes nor says why; and the same over seeded members of
+// both randomised families, every variant.
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "safelane/sim/comparison.hpp"
+
+using namespace safelane;
+
+namespace {
+
+// The same seeds for every variant (paired episodes): members 1..kFamilyMembers.
+constexpr int kFamilyMembers = 24;
+// Chatter: sign changes of the command's first difference per second. Before the observer
+// sampled at the control rate, LSTM-, NIO- and CV-MPC reached 1.2-3.1 /s in the base emergency
+// braking (a 0.2 s zigzag) against the oracle's 0.12; at 10 Hz 0.04-0.36 /s. 1 /s separates them.
+constexpr double kMaxJerkSignChangesPerSecond = 1.0;
+// The RMS of the command's second difference, against the oracle's in the same episode: 4.6-9.2x
+// with the zigzag, 1.3-2.7x without (base emergency braking). 3x separates them.
+constexpr double kMaxSecondDifferenceRatio = 3.0;
+
+bool ReturnedAfterCrossing(const VariantRun& run, int source_lane, int target_lane) {
+  bool crossed = false;
+  for (const StepRecord& s : run.steps) {
+    if (s.lane == target_lane) crossed = true;
+    if (crossed && s.lane == source_lane) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("a lane change past the marking is completed, not undone (base lane change, NIO-MPC)", "[integration][closed_loop]") {
+  // NIO-MPC entered lane 3 at 4.2 s and drove back into lane 2 from 6 s when aborts were allowed
+  // until the change completed; committed, it brakes behind the target-lane leader instead.
+  const Scenario s = BuiltinScenario("lane-change");
+  ComparisonOptions o;
+  const VariantRun committed = RunVariant(s, "nio", o);
+  CHECK_FALSE(ReturnedAfterCrossing(committed, s.ego.lane, s.ego.target_lane));
+  CHECK(committed.metrics.lane_change_reversals == 0);
+  CHECK(committed.metrics.lane_change_completed);
+  CHECK(committed.metrics.lane_change_outcome == "completed");
+  CHECK_FALSE(committed.metrics.collision);
+  CHECK(committed.metrics.fallbacks == 0);
+  // The step that crossed is recorded as the point of no return, and no abort follows it.
+  const auto at_commit = std::find_if(committed.steps.begin(), committed.steps.end(),
+                                      [](const StepRecord& r) { return r.decision_rule == "committed"; });
+  REQUIRE(at_commit != committed.steps.end());
+  // Committed no later than the centre's crossing of the marking.
+  const auto first_in_target = std::find_if(committed.steps.begin(), committed.steps.end(),
+                                            [&](const StepRecord& r) { return r.lane == s.ego.target_lane; });
+  REQUIRE(first_in_target != committed.steps.end());
+  CHECK(at_commit <= first_in_target);
+  CHECK(std::none_of(at_commit, committed.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }));
+
+  // Without the rule the same episode is undone (the test fails when the rule is removed).
+  o.controller.commit_after_crossing = false;
+  const VariantRun free = RunVariant(s, "nio", o);
+  CHECK(ReturnedAfterCrossing(free, s.ego.lane, s.ego.target_lane));
+  CHECK(free.metrics.lane_change_reversals >= 1);
+  CHECK_FALSE(free.metrics.lane_change_completed);
+  CHECK(free.metrics.lane_change_outcome == "reversed");
+}
+
+TEST_CASE("a committed change whose target-lane leader brakes is resolved by braking (member 22, CV-MPC)", "[integration][closed_loop]") {
+  // Without car following the MPC turned back after the crossing (the previous test file's
+  // abort case); committed, it stays in lane 3 and keeps its distance without a fallback.
+  const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
+  ComparisonOptions o;
+  o.models = "ngsim";
+  o.controller.follow_leader = false;
+  const VariantRun run = RunVariant(s, "cv", o);
+  CHECK_FALSE(ReturnedAfterCrossing(run, s.ego.lane, s.ego.target_lane));
+  CHECK(run.metrics.lane_change_completed);
+  CHECK_FALSE(run.metrics.collision);
+  CHECK(run.metrics.fallbacks == 0);
+}
+
+TEST_CASE("commands do not zigzag between fresh and aged forecasts (base emergency braking)", "[integration][closed_loop]") {
+  const Scenario s = BuiltinScenario("emergency-braking");
+  ComparisonOptions o;
+  const double oracle_d2 = RunVariant(s, "oracle", o).metrics.accel_second_difference_rms_mps2;
+  REQUIRE(oracle_d2 > 0.0);
+  for (const char* v : {"lstm", "nio", "cv"}) {
+    INFO(v);
+    const EpisodeMetrics m = RunVariant(s, v, o).metrics;
+    CHECK(m.jerk_sign_changes_per_s <= kMaxJerkSignChangesPerSecond);
+    CHECK(m.accel_second_difference_rms_mps2 <= kMaxSecondDifferenceRatio * oracle_d2);
+  }
+  // Observed at the networks' 5 Hz instead of the control rate, LSTM-MPC zigzags again.
+  o.episode.observer.sample_period_s = 0.2;
+  o.episode.observer.history_length = 16;
+  const EpisodeMetrics aged = RunVariant(s, "lstm", o).metrics;
+  CHECK(aged.jerk_sign_changes_per_s > kMaxJerkSignChangesPerSecond);
+  CHECK(aged.accel_second_difference_rms_mps2 > kMaxSecondDifferenceRatio * oracle_d2);
+}
+
+TEST_CASE("plausibility over the lane-change family: no reversal, every change completed or explained", "[integration][closed_loop][plausibility]") {
+  const Scenario base = BuiltinScenario("lane-change");
+  const std::set<std::string> outcomes = {"completed", "reversed", "aborted", "not-started", "unfinished"};
+  for (int member = 1; member <= kFamilyMembers; ++member) {
+    const Scenario s = SampleScenario(base, member);
+    for (const std::string& v : VariantNames()) {
+      INFO("member " << member << ", " << v << "-MPC");
+      const VariantRun run = RunVariant(s, v, ComparisonOptions{});
+      CHECK_FALSE(ReturnedAfterCrossing(run, s.ego.lane, s.ego.target_lane));
+      CHECK(run.metrics.lane_change_reversals == 0);
+      CHECK(outcomes.count(run.metrics.lane_change_outcome) == 1);
+      CHECK(run.metrics.lane_change_completed == (run.metrics.lane_change_outcome == "completed"));
+      CHECK(run.metrics.jerk_sign_changes_per_s <= kMaxJerkSignChangesPerSecond);
+      if (v == "lstm") CHECK_FALSE(run.metrics.collision);
+    }
+  }
+}
+
+
+TEST_CASE("plausibility over the emergency-braking family: smooth commands, no LSTM-MPC collision", "[integration][closed_loop][plausibility]") {
+  const Scenario base = BuiltinScenario("emergency-braking");
+  for (int member = 1; member <= kFamilyMembers; ++member) {
+    const Scenario s = SampleScenario(base, member);
+    // The second difference is left out here: over the family it is dominated by the braking
+    // onset (a command going from -0.1 to -4.2 m/s^2 in 0.3 s when a predictor sees the truck
+    // brake late), not by chatter; the sign changes count only the zigzag.
+    for (const std::string& v : VariantNames()) {
+      INFO("member " << member << ", " << v << "-MPC");
+      const EpisodeMetrics m = RunVariant(s, v, ComparisonOptions{}).metrics;
+      CHECK(m.jerk_sign_changes_per_s <= kMaxJerkSignChangesPerSecond);
+      if (v == "lstm") CHECK_FALSE(m.collision);
+    }
+  }
+}
