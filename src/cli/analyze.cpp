@@ -359,7 +359,7 @@ static const SubcommandRegistrar kAnalyzeLaneChanges("analyze lane-changes", [](
       "lane-changes", "Detect the human lane changes of an NGSIM data set, re-plan and track each, compare");
   sub->add_option("--data", o->data, "NGSIM subset directory (with tracks/ or the CSVs) or official export CSV")->required();
   sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required()->check(kWritableFile);
-  sub->add_option("--out", o->out_dir, "Folder for the figures (default: beside the JSON)");
+  sub->add_option("--out", o->out_dir, "Folder for the figures (default: beside the JSON)")->check(kWritableDir);
   sub->add_option("--jobs", o->jobs, "Worker processes")->capture_default_str();
   sub->add_option("--max-tracks", o->max_tracks, "Only the first N tracks (0 = all)")->capture_default_str();
   sub->add_option("--examples", o->examples, "Changes that keep their sampled paths in the JSON")->capture_default_str();
@@ -377,7 +377,7 @@ static const SubcommandRegistrar kAnalyzeGapSweep("analyze gap-sweep", [](CLI::A
   auto o = std::make_shared<GapSweepCliOptions>();
   CLI::App* sub = analyze->add_subcommand("gap-sweep", "Lane-change planner over target-lane lead/lag and leader gaps x relative speeds");
   sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required()->check(kWritableFile);
-  sub->add_option("--out", o->out_dir, "Folder for the heat maps (default: beside the JSON)");
+  sub->add_option("--out", o->out_dir, "Folder for the heat maps (default: beside the JSON)")->check(kWritableDir);
   sub->add_option("--speed-mps", o->ego_speed_mps, "Ego speed")->capture_default_str();
   sub->add_option("--gaps", o->gaps_m, "Gaps to sweep, m (bumper to bumper)")->delimiter(',');
   sub->add_option("--relative-speeds", o->relative_speeds_mps, "Relative speeds to sweep, m/s (other - ego)")->delimiter(',');

@@ -184,6 +184,15 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   if (o.duration_s > 0.0) {
     if (o.duration_s < base.time_step_s) throw InvalidParameter("--duration", "must be at least one time step");
     base.duration_s = o.duration_s;
+    // The family's members must fit in the shorter episode (its lane request and events): the
+    // first member is drawn now, so that a duration too short is refused with the reason before
+    // any episode runs or any file is written.
+    try {
+      SampleScenario(base, static_cast<std::uint64_t>(o.seed));
+    } catch (const InputError& e) {
+      throw InvalidParameter("--duration", "the scenario's family does not fit in " + CLI::detail::to_string(o.duration_s) +
+                                               " s: " + e.what());
+    }
   }
   const std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
   if (o.config) o.config->Check();
@@ -398,7 +407,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--variant", opts->variant, "lstm, nio, cv, oracle, or all")
       ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle", "all"}))
       ->capture_default_str();
-  sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
+  AddVerbosityFlags(sub, opts->quiet);
   sub->add_option("--duration", opts->duration_s, "Episode duration [s] instead of the scenario's (0 = the scenario's)")
       ->capture_default_str();
   sub->add_option("--shard", opts->shard, "Run shard I of N (episodes i with i mod N == I); --json gets a partial result")

@@ -3,7 +3,11 @@
 // docs/configuration.md, applied before the other options so that command-line flags override
 // it), --quiet / --verbose, the exit-code footer, the progress-display rule (only on a terminal)
 // and the provenance block every result file carries.
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <exception>
@@ -87,8 +91,22 @@ inline void AddVerbosityFlags(CLI::App* sub, bool& quiet, bool* verbose = nullpt
   if (verbose) sub->add_flag("--verbose,-v", *verbose, "Print more detail (per-step or per-episode lines)")->excludes(q);
 }
 
-/// Validator for an output file: its folder must exist and be writable and the path must not be
-/// a folder, so that a long run does not end in "cannot open for writing" (exit 2 up front).
+/// Whether a file can be created in `dir` right now: creates (exclusively) and removes a probe
+/// file there. The folder's permission bits are not enough: /proc passes access(W_OK) for root,
+/// and a read-only mount or a full quota only shows when a file is made. Empty when it can,
+/// else why not.
+inline std::string ProbeCreateFileIn(const std::string& dir) {
+  const std::string probe = (std::filesystem::path(dir) / (".safelane-probe-" + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) return std::strerror(errno);
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return {};
+}
+
+/// Validator for an output file: its folder must exist and a file must be creatable there, and
+/// the path must not be a folder, so that a long run does not end in "cannot open for writing"
+/// (exit 2 up front, the path in the message).
 inline const CLI::Validator kWritableFile(
     [](std::string& path) -> std::string {
       namespace fs = std::filesystem;
@@ -97,10 +115,29 @@ inline const CLI::Validator kWritableFile(
       const fs::path parent = fs::path(path).parent_path();
       const std::string dir = parent.empty() ? std::string(".") : parent.string();
       if (!fs::is_directory(dir, ec)) return "cannot write '" + path + "': no folder '" + dir + "'";
-      if (::access(dir.c_str(), W_OK) != 0) return "cannot write '" + path + "': folder '" + dir + "' is not writable";
+      if (const std::string why = ProbeCreateFileIn(dir); !why.empty())
+        return "cannot write '" + path + "': cannot create a file in '" + dir + "' (" + why + ")";
       return {};
     },
     "FILE (in an existing, writable folder)", "WritableFile");
+
+/// Validator for an output folder that the run creates if missing: no part of the path may be
+/// a file, and a file must be creatable in the deepest part that exists (where the run's
+/// folders will be made).
+inline const CLI::Validator kWritableDir(
+    [](std::string& path) -> std::string {
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      fs::path existing = fs::path(path);
+      while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+      if (existing.empty()) existing = ".";
+      if (!fs::is_directory(existing, ec))
+        return "cannot make the folder '" + path + "': '" + existing.string() + "' is a file, not a folder";
+      if (const std::string why = ProbeCreateFileIn(existing.string()); !why.empty())
+        return "cannot write into '" + path + "': cannot create a file in '" + existing.string() + "' (" + why + ")";
+      return {};
+    },
+    "FOLDER (created if missing)", "WritableDir");
 
 /// The footer of every subcommand: its examples, then the exit codes.
 inline std::string HelpFooter(const std::string& examples) {

@@ -48,7 +48,7 @@ static const SubcommandRegistrar kGenerateDataset("generate-dataset", [](CLI::Ap
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* sub = app.add_subcommand("generate-dataset",
                                      "Simulated IDM/MOBIL highway traffic as NGSIM-subset-format vehicle tracks");
-  sub->add_option("--out", o->out_dir, "Output folder (tracks/, README.md, manifest.json)")->required();
+  sub->add_option("--out", o->out_dir, "Output folder (tracks/, README.md, manifest.json)")->required()->check(kWritableDir);
   sub->add_option("--seed", o->data.seed, "Random seed")->capture_default_str();
   sub->add_option("--episodes", o->data.episodes, "Independent traffic episodes")->capture_default_str();
   sub->add_option("--duration", o->data.duration_s, "Recorded seconds per episode")->capture_default_str();

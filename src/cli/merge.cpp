@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/common_options.hpp"
 #include "cli/evaluation_shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
@@ -73,7 +74,7 @@ static const SubcommandRegistrar kMerge("merge", [](CLI::App& app, Runner& run) 
       "merge", "Combine the shards of a Monte-Carlo sweep (benchmark closed-loop --shard) or of an evaluation (evaluate --shard) into one result");
   sub->add_option("OUT", opts->out, "Result file to write (the same JSON as an unsharded run)")->required();
   sub->add_option("SHARD", opts->shards, "The shard files, all N of them, any order")->required();
-  sub->add_flag("--quiet", opts->quiet, "Print nothing on success");
+  AddVerbosityFlags(sub, opts->quiet);
   sub->footer("Example:\n"
               "  for i in 0 1 2 3; do safelane benchmark closed-loop --episodes 400 --shard $i/4 --json mc-$i.json; done\n"
               "  safelane merge mc.json mc-0.json mc-1.json mc-2.json mc-3.json\n"

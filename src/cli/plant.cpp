@@ -138,7 +138,7 @@ static const SubcommandRegistrar kPlant("plant", [](CLI::App& app, Runner& run) 
   CLI::App* sub = app.add_subcommand("plant", "Open-loop vehicle-model simulation (CVODE): steering pulse, then an emergency stop");
   opts->config = AddConfigOption(
       sub, [opts](const ConfigFile& f) { LoadConfigSection(f, "vehicle", opts->vehicle); }, "vehicle");
-  sub->add_option("--out", opts->out_dir, "Output folder (plant.csv, summary.json)")->capture_default_str();
+  sub->add_option("--out", opts->out_dir, "Output folder (plant.csv, summary.json)")->check(kWritableDir)->capture_default_str();
   sub->add_option("--speed", opts->speed_mps, "Initial speed [m/s]")->capture_default_str();
   sub->add_option("--brake", opts->brake_decel_mps2, "Braking deceleration [m/s^2]")->capture_default_str();
   sub->add_option("--duration", opts->duration_s, "Simulated time [s]")->capture_default_str();

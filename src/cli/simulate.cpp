@@ -73,7 +73,9 @@ int RunSimulate(const SimulateOptions& o) {
     }
   }
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
-  summary["settings"] = {{"models", copt.models}, {"seed", o.seed}, {"variants", variants}};
+  // The base scenario: member and seed null; a family member: its index and seed (the same).
+  const nlohmann::json member = o.seed >= 0 ? nlohmann::json(o.seed) : nlohmann::json(nullptr);
+  summary["settings"] = {{"models", copt.models}, {"member", member}, {"seed", member}, {"variants", variants}};
   // The effective configuration: `safelane simulate --config <out>/summary.json` with the same
   // --scenario and --seed reruns this.
   summary["config"] = {{"closed_loop", ConfigToJson(copt)}};
@@ -130,6 +132,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
       ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle", "all"}))
       ->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
+      ->check(kWritableDir)
       ->capture_default_str();
   sub->add_option("--models", opts->comparison.models, "Networks for lstm/nio: sim (lstm-sim, nio-sim) or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))

@@ -83,11 +83,11 @@ int RunTrain(TrainCliOptions o) {
     const NetworkPredictor predictor(model);
     const EvaluationResult r = Evaluate(predictor, data, static_cast<int>(Split::kTest));
     metrics["test"] = nlohmann::json::parse(EvaluationToJsonText(r));
-    if (!o.quiet) std::cerr << FormatEvaluationTable(r);
+    if (!o.quiet) std::cout << FormatEvaluationTable(r);  // results on stdout (docs/cli.md), progress on stderr
   }
   model.metrics_json = metrics.dump();
   SaveModel(model, o.out);
-  if (!o.quiet) std::cerr << "wrote " << o.out << "\n";
+  if (!o.quiet) std::cout << "wrote " << o.out << "\n";
   return kExitOk;
 }
 

@@ -149,7 +149,9 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
   const BuildInfo& b = GetBuildInfo();
   return {{"scenario", ScenarioToJson(scenario)},
           {"scenario_source", scenario.source},
-          {"seed", r.seed},
+          // member and seed: null for the base scenario, the member index and its seed otherwise
+          {"member", scenario.member ? json(*scenario.member) : json(nullptr)},
+          {"seed", scenario.member ? json(r.seed) : json(nullptr)},
           {"controller", r.controller},
           {"completed", r.completed},
           {"status", r.status},

@@ -343,10 +343,12 @@ Scenario ResolveScenario(const std::string& name_or_path) {
 Scenario SampleScenario(const Scenario& base, std::uint64_t seed) {
   if (!base.family) throw InputError(base.source, 0, "family: the scenario has no randomised family");
   const ScenarioFamily& f = *base.family;
+  std::string last_error;
   for (int attempt = 0; attempt < 100; ++attempt) {
     SimRandom rng(SimRandom::Derive(seed, static_cast<std::uint64_t>(attempt)));
     Scenario s = base;
     s.seed = seed;
+    s.member = seed;
     s.name = base.name + "#" + std::to_string(seed);
     if (f.ego_speed_mps) {
       s.ego.speed_mps = f.ego_speed_mps->Sample(rng);
@@ -375,11 +377,12 @@ Scenario SampleScenario(const Scenario& base, std::uint64_t seed) {
     try {
       s.Validate();
       return s;
-    } catch (const InputError&) {
+    } catch (const InputError& e) {
+      last_error = e.what();
       continue;  // overlapping draw: redraw
     }
   }
-  throw InputError(base.source, 0, "family: no valid sample in 100 attempts (ranges make vehicles overlap)");
+  throw InputError(base.source, 0, "family: no valid sample in 100 attempts; the last draw: " + last_error);
 }
 
 json ScenarioToJson(const Scenario& s) {

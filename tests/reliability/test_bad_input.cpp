@@ -129,6 +129,10 @@ std::vector<Case> Cases() {
   c.push_back({"simulate: --seed of a scenario without a family", {{bad, Replace(kScenario, ",\n  \"family\": {\"gap_offset_m\": [-2.0, 2.0]}", "")}},
                {"simulate", "--scenario", bad, "--variant", "cv", "--seed", "3", "--out", "out"}, 3, {"bad.json", "family"}});
   // --- command lines (simulate) ---
+  c.push_back({"simulate: --out under a regular file", {{"afile", "x"}}, {"simulate", "--variant", "cv", "--out", "afile/sub"}, 2,
+               {"afile/sub", "'afile' is a file, not a folder"}});
+  c.push_back({"simulate: --out where no file can be made", {}, {"simulate", "--variant", "cv", "--out", "/proc/safelane-out"}, 2,
+               {"/proc/safelane-out", "cannot create a file in '/proc'"}});
   c.push_back({"simulate: unknown variant", {}, {"simulate", "--variant", "lqr", "--out", "out"}, 2, {"--variant", "lqr"}});
   c.push_back({"simulate: non-numeric seed", {}, {"simulate", "--seed", "abc", "--out", "out"}, 2, {"--seed", "abc"}});
   c.push_back({"simulate: unknown models", {}, {"simulate", "--models", "big", "--out", "out"}, 2, {"--models", "big"}});
@@ -141,6 +145,11 @@ std::vector<Case> Cases() {
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   };
+  c.push_back({"closed-loop: --json where no file can be made", {},
+               {"benchmark", "closed-loop", "--variant", "cv", "--episodes", "1", "--json", "/proc/x.json", "-q"}, 2,
+               {"/proc/x.json", "cannot create a file in '/proc'"}});
+  c.push_back({"closed-loop: --duration too short for the family", {}, mc({"--episodes", "1", "--scenario", "lane-change", "--duration", "1"}), 3,
+               {"--duration", "does not fit in 1", "target_lane_time_s", "is after the end"}});
   c.push_back({"closed-loop: zero episodes", {}, mc({"--episodes", "0"}), 3, {"--episodes", "must be in [1, 1000000]"}});
   c.push_back({"closed-loop: zero jobs", {}, mc({"--episodes", "1", "--jobs", "0"}), 3, {"--jobs", "must be in [1, 256]"}});
   c.push_back({"closed-loop: negative seed", {}, mc({"--episodes", "1", "--seed", "-4"}), 3, {"--seed", "must be >= 0"}});
@@ -208,6 +217,9 @@ std::vector<Case> Cases() {
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   };
+  c.push_back({"train: --out where no file can be made", {{"d/1.csv", SubsetTracks(4, 60)}},
+               {"train", "--data", "d", "--out", "/proc/m.json", "--quiet", "--epochs", "1"}, 2,
+               {"/proc/m.json", "cannot create a file in '/proc'"}});
   c.push_back({"train: missing data folder", {}, train({"--data", "nowhere"}), 3, {"nowhere"}});
   c.push_back({"train: empty data folder", {{"empty", "<dir>"}}, train({"--data", "empty"}), 3, {"empty", "no .csv track files"}});
   c.push_back({"train: empty track file", {{"d/1.csv", ""}}, train({"--data", "d"}), 3, {"1.csv", "empty file"}});
@@ -316,3 +328,42 @@ TEST_CASE("bad input: train (NGSIM data, settings, checkpoints)", "[integration]
 TEST_CASE("bad input: evaluate (model files, data)", "[integration][reliability]") { RunCases("evaluate: "); }
 TEST_CASE("bad input: configuration files", "[integration][reliability]") { RunCases("config: "); }
 TEST_CASE("bad input: merge (shard files)", "[integration][reliability]") { RunCases("merge: "); }
+
+TEST_CASE("the short quiet flag is accepted wherever docs/cli.md lists it", "[integration][reliability]") {
+  // benchmark closed-loop and merge took only --quiet.
+  TempDir dir("quiet");
+  const auto bench = RunCli(dir.path(), {"benchmark", "closed-loop", "--scenario", "lane-change", "--variant", "cv",
+                                         "--episodes", "1", "--duration", "2", "--json", "mc.json", "-q"});
+  INFO(bench.err);
+  CHECK(bench.exit_code == 0);
+  CHECK(bench.out.empty());
+  const auto merge = RunCli(dir.path(), {"merge", "--help"});
+  CHECK_THAT(merge.out, Catch::Contains("-q,--quiet") || Catch::Contains("--quiet,-q"));
+}
+
+TEST_CASE("the base scenario and family member 0 are told apart in the results", "[integration][reliability]") {
+  // Both have seed 0; the base scenario recorded seed -1 in the combined summary and 0 per run.
+  TempDir dir("member");
+  const auto base = RunCli(dir.path(), {"simulate", "--scenario", "lane-change", "--variant", "cv", "--out", "base", "-q"});
+  const auto m0 = RunCli(dir.path(), {"simulate", "--scenario", "lane-change", "--variant", "cv", "--seed", "0", "--out", "m0", "-q"});
+  REQUIRE(base.exit_code == 0);
+  REQUIRE(m0.exit_code == 0);
+  const auto read = [&](const std::string& rel) { return nlohmann::json::parse(safelane::test::ReadAll(dir.path() / rel)); };
+  CHECK(read("base/summary.json")["settings"]["member"].is_null());
+  CHECK(read("base/lane-change/cv/summary.json")["member"].is_null());
+  CHECK(read("m0/summary.json")["settings"]["member"] == 0);
+  CHECK(read("m0/lane-change#0/cv/summary.json")["member"] == 0);
+  CHECK(read("m0/lane-change#0/cv/summary.json")["seed"] == 0);
+}
+
+TEST_CASE("train prints its results table on stdout, progress on stderr", "[integration][reliability]") {
+  // It printed the table to stderr (docs/cli.md: results on stdout, as evaluate does).
+  TempDir dir("train-stdout");
+  WriteText(dir.path() / "d" / "1.csv", SubsetTracks(30, 90));  // enough windows for every split
+  const auto r = RunCli(dir.path(), {"train", "--data", "d", "--model", "nio", "--out", "m.json", "--epochs", "1"});
+  INFO("stderr: " << r.err << "\nstdout: " << r.out);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("| RMSE [m] |"));
+  CHECK_THAT(r.out, Catch::Contains("wrote m.json"));
+  CHECK_FALSE(Catch::Contains("| RMSE [m] |").match(r.err));
+}

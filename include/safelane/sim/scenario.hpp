@@ -57,6 +57,9 @@ struct Scenario {
   double duration_s = 20.0;
   double time_step_s = 0.1;      ///< traffic and control step
   std::uint64_t seed = 1;        ///< the seed it was sampled with (0 = the base scenario)
+  /// The family member it is (SampleScenario's seed); empty for the base scenario, so that the
+  /// base and member 0 (also seed 0) are told apart in every result.
+  std::optional<std::uint64_t> member;
   HighwayParameters road;
   EgoSpec ego;
   std::vector<AgentSpec> agents;
