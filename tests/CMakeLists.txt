@@ -25,6 +25,15 @@ if(SAFELANE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+# scripts/compare_results.py, the behaviour-unchanged checker of refactorings (standard library
+# only, so it runs with Debian's python3).
+find_package(Python3 QUIET COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME compare_results_script
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_compare_results.py)
+  set_tests_properties(compare_results_script PROPERTIES LABELS unit)
+endif()
+
 # Install the package into the build tree and build a consumer project against it: the
 # example of examples/use_installed/project.
 add_test(NAME install_consumer

@@ -1,0 +1,94 @@
+#!/usr/bin/python3
+"""scripts/compare_results.py: equal trees pass, timing and provenance are ignored, and any other
+changed value, missing file, extra row or changed type is reported with exit status 1."""
+
+import copy
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts", "compare_results.py")
+
+SUMMARY = {
+    "provenance": {"commit": "abc", "compiler": "g++ 12.2.0"},
+    "scenarios": {"lane-change": {"cv": {"collision": False, "min_gap_m": 17.44, "iterations_median": 2.0,
+                                         "solve_ms_median": 3.0, "wall_s": 0.4, "realtime_factor": 50.0}}},
+}
+RUN = {"metrics": {"max_rai_gap": 0.061, "solve_ms_p99": 25.1},
+       "timing": {"simulated_s": 20.0, "wall_s": 0.4, "plant_wall_s": 0.1, "real_time_factor": 50.0}}
+TIMESERIES = "t_s,x_m,solve_ms,iterations\n0,0,1.25,3\n0.1,2.5,0.75,2\n"
+
+
+def write_tree(root, summary, run, timeseries):
+    os.makedirs(os.path.join(root, "lane-change", "cv"))
+    with open(os.path.join(root, "summary.json"), "w") as f:
+        json.dump(summary, f)
+    with open(os.path.join(root, "lane-change", "cv", "summary.json"), "w") as f:
+        json.dump(run, f)
+    with open(os.path.join(root, "lane-change", "cv", "timeseries.csv"), "w") as f:
+        f.write(timeseries)
+
+
+class CompareResults(unittest.TestCase):
+    def run_on(self, summary=SUMMARY, run=RUN, timeseries=TIMESERIES, remove=None):
+        with tempfile.TemporaryDirectory() as d:
+            a, b = os.path.join(d, "a"), os.path.join(d, "b")
+            write_tree(a, SUMMARY, RUN, TIMESERIES)
+            write_tree(b, summary, run, timeseries)
+            if remove:
+                os.remove(os.path.join(b, remove))
+            p = subprocess.run([sys.executable, SCRIPT, a, b], capture_output=True, text=True)
+            return p.returncode, p.stdout
+
+    def test_equal_trees_pass(self):
+        self.assertEqual(self.run_on()[0], 0)
+
+    def test_timing_and_provenance_are_ignored(self):
+        s, r = copy.deepcopy(SUMMARY), copy.deepcopy(RUN)
+        s["provenance"]["commit"] = "def"
+        cv = s["scenarios"]["lane-change"]["cv"]
+        cv["solve_ms_median"], cv["wall_s"], cv["realtime_factor"] = 9.0, 9.0, 9.0
+        r["metrics"]["solve_ms_p99"] = 9.0
+        r["timing"]["wall_s"], r["timing"]["plant_wall_s"], r["timing"]["real_time_factor"] = 9.0, 9.0, 9.0
+        ts = TIMESERIES.replace("1.25", "9.5")
+        code, out = self.run_on(s, r, ts)
+        self.assertEqual(code, 0, out)
+
+    def test_a_changed_value_fails_and_is_named(self):
+        s = copy.deepcopy(SUMMARY)
+        s["scenarios"]["lane-change"]["cv"]["min_gap_m"] = 17.440000000000001 + 1e-12  # one bit is enough
+        code, out = self.run_on(summary=s)
+        self.assertEqual(code, 1)
+        self.assertIn("min_gap_m", out)
+
+    def test_a_changed_simulated_time_fails(self):
+        r = copy.deepcopy(RUN)
+        r["timing"]["simulated_s"] = 19.9
+        code, out = self.run_on(run=r)
+        self.assertEqual(code, 1)
+        self.assertIn("simulated_s", out)
+
+    def test_int_and_float_differ(self):
+        s = copy.deepcopy(SUMMARY)
+        s["scenarios"]["lane-change"]["cv"]["iterations_median"] = 2
+        self.assertEqual(self.run_on(summary=s)[0], 1)
+
+    def test_a_changed_csv_cell_fails(self):
+        code, out = self.run_on(timeseries=TIMESERIES.replace("2.5,", "2.50000001,"))
+        self.assertEqual(code, 1)
+        self.assertIn("column x_m", out)
+
+    def test_an_extra_row_fails(self):
+        self.assertEqual(self.run_on(timeseries=TIMESERIES + "0.2,5,1,1\n")[0], 1)
+
+    def test_a_missing_file_fails(self):
+        code, out = self.run_on(remove=os.path.join("lane-change", "cv", "timeseries.csv"))
+        self.assertEqual(code, 1)
+        self.assertIn("only in A", out)
+
+
+if __name__ == "__main__":
+    unittest.main()
