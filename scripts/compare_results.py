@@ -7,7 +7,8 @@ A and B are both directories or both files:
   - a `safelane simulate --out DIR` folder (summary.json, and per scenario/variant
     timeseries.csv, agents.csv, summary.json), compared file by file;
   - a `safelane benchmark closed-loop --json F` file;
-  - a `safelane benchmark nmpc --json F` file.
+  - a `safelane benchmark nmpc --json F` file;
+  - a `safelane analyze lane-changes --json F` or `safelane analyze gap-sweep --json F` file.
 JSON is compared value by value, CSV cell by cell (columns matched by header name), any other
 file byte by byte. Numbers must be equal exactly: the question asked is "is the behaviour
 unchanged", and a refactoring that keeps it gives bit-identical results.
@@ -31,13 +32,15 @@ IGNORED_JSON_KEYS = [
     "provenance",      # closed-loop / nmpc / simulate: commit, compiler, versions, BLAS, kernel path
     "versions",        # nmpc: safelane, compiler, eigen, ipopt, build_type
     "commit",          # nmpc top level and the sweep identity (`sweep.commit`) of closed-loop
-    "machine",         # nmpc top level: CPU description
+    "machine",         # nmpc, analyze: CPU description
+    "blas",            # analyze: path of the BLAS under MUMPS (provenance of the machine's setup)
     "date", "*_date", "timestamp", "created*",  # wall-clock dates, wherever a writer adds them
     # Timing: wall / CPU clocks, different on every run and with the machine's load.
     "wall_s", "*_wall_s",          # run wall times; simulate's per-run "timing" block splits it into
                                    # traffic / plant / controller (its simulated_s is compared)
+    "wall_time_s",                 # analyze lane-changes / gap-sweep: the run's wall time
     "real_time_factor", "realtime_factor",  # simulated time / wall time
-    "solve_ms*",                   # Ipopt solve times (simulate metrics, sweep metrics, nmpc)
+    "*solve_ms*",                  # Ipopt solve times (simulate, sweep, nmpc; analyze: mean_solve_ms)
     "cpu_ms*", "eval_ms*",         # nmpc: CPU time per solve, evaluation time per solve
     "eval_fraction",               # nmpc: evaluation share of the wall time
     "peak_rss_kib*",               # closed-loop execution: memory high-water mark of the processes

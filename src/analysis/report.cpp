@@ -2,20 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "safelane/core/error.hpp"
+#include "safelane/core/statistics.hpp"
 
 namespace safelane {
-
-double SampleQuantile(std::vector<double> values, double q) {
-  values.erase(std::remove_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); }), values.end());
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (pos - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
 
 namespace {
 
@@ -50,7 +42,11 @@ double Get(const nlohmann::json& j, const char* object, const char* field, std::
   return v.get<double>();
 }
 
-nlohmann::json Stat(const std::vector<double>& v) { return {{"median", Num(SampleQuantile(v, 0.5))}, {"p95", Num(SampleQuantile(v, 0.95))}}; }
+// Non-finite figures are left out of the statistics; with none left, median and p95 are null.
+nlohmann::json Stat(const std::vector<double>& v) {
+  const auto q = [&](double p) { return Num(Quantile(v, p, NonFinite::kDrop, std::numeric_limits<double>::quiet_NaN())); };
+  return {{"median", q(0.5)}, {"p95", q(0.95)}};
+}
 
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "safelane/core/highway.hpp"
+#include "safelane/core/statistics.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/dynamics/rk4.hpp"
 
@@ -93,17 +94,6 @@ std::vector<ClosedLoopStep> RunClosedLoop(const MpcScenario& sc, NonlinearMpc& m
 
 namespace safelane {
 
-namespace {
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
-}  // namespace
-
 MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
   MpcRunSummary r;
   r.solves = static_cast<int>(stats.size());
@@ -131,6 +121,8 @@ MpcRunSummary SummariseSolves(const std::vector<SolveStats>& stats) {
     r.objective = stats.front().cost;
     r.iterations_first = stats.front().iterations;
   }
+  // Solve times and iterations are finite; a run without solves reports 0 (the table's convention).
+  const auto Percentile = [](const std::vector<double>& v, double q) { return Quantile(v, q, NonFinite::kKeep, 0.0); };
   r.iterations_median = Percentile(iters, 0.5);
   r.iterations_max = Percentile(iters, 1.0);
   r.solve_ms_median = Percentile(ms, 0.5);

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
+#include "safelane/core/statistics.hpp"
 #include "safelane/sim/config.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
@@ -18,15 +20,6 @@
 namespace safelane {
 
 namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
 
 /// Rows of one recorded instant: the ego first, then the agents (RunEpisode's order).
 struct Instant {
@@ -237,10 +230,12 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     for (double f : fde_all) sum += f;
     m.prediction_fde_m = sum / fde_all.size();
   }
-  m.solve_ms_median = Quantile(solve_ms, 0.5);
-  m.solve_ms_p99 = Quantile(solve_ms, 0.99);
+  // Solve times and iteration counts are always finite; an episode without MPC solves has no median (NaN).
+  constexpr double kNoSolves = std::numeric_limits<double>::quiet_NaN();
+  m.solve_ms_median = Quantile(solve_ms, 0.5, NonFinite::kKeep, kNoSolves);
+  m.solve_ms_p99 = Quantile(solve_ms, 0.99, NonFinite::kKeep, kNoSolves);
   m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
-  m.iterations_median = Quantile(iterations, 0.5);
+  m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
   m.lane_change_aborts = controller.aborts();
   m.termination = run.episode.termination;
   m.left_road = run.episode.left_road;

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "safelane/core/error.hpp"
+#include "safelane/core/statistics.hpp"
 
 namespace safelane {
 
@@ -175,12 +176,8 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
 json SummaryStatistics(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   if (v.empty()) return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"ci95", nullptr}};
-  std::sort(v.begin(), v.end());
-  auto q = [&](double p) {
-    const double pos = p * (v.size() - 1);
-    const std::size_t lo = static_cast<std::size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-  };
+  std::sort(v.begin(), v.end());  // also fixes the order of the sums below
+  const auto q = [&](double p) { return Quantile(v, p, NonFinite::kDrop, std::numeric_limits<double>::quiet_NaN()); };
   double mean = 0;
   for (double x : v) mean += x;
   mean /= v.size();

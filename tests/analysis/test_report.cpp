@@ -7,14 +7,6 @@
 
 using namespace safelane;
 
-TEST_CASE("SampleQuantile interpolates linearly between order statistics", "[unit][analysis]") {
-  CHECK(SampleQuantile({4, 1, 3, 2}, 0.5) == Approx(2.5));
-  CHECK(SampleQuantile({4, 1, 3, 2}, 0.95) == Approx(1.0 + 0.95 * 3.0));
-  CHECK(SampleQuantile({7}, 0.95) == 7.0);
-  CHECK(std::isnan(SampleQuantile({}, 0.5)));
-  CHECK(SampleQuantile({1, std::nan(""), 3}, 0.5) == Approx(2.0));
-}
-
 namespace {
 PlannedComparison Comparison(double human_peak, double plan_peak, double human_T, double plan_T, bool tracked) {
   PlannedComparison c;

@@ -14,10 +14,6 @@
 
 namespace safelane {
 
-/// Quantile q in [0, 1] with linear interpolation between order statistics (Hyndman & Fan
-/// 1996, type 7: numpy's default); NaN for an empty sample. Non-finite values are ignored.
-double SampleQuantile(std::vector<double> values, double q);
-
 /// One change as JSON: "vehicle_id", "human" {...}, "planned" {...} or null, "tracking" {...}
 /// or null, flags; with `with_paths` the sampled paths for the overlay figures.
 nlohmann::json LaneChangeRecordJson(const HumanLaneChange& h, const PlannedComparison& c, bool with_paths);

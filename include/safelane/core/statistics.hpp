@@ -1,0 +1,27 @@
+#pragma once
+// Sample statistics used by the metrics, the Monte-Carlo summaries, the NMPC benchmark and the
+// lane-change analysis: one definition of a quantile for all of them.
+#include <vector>
+
+namespace safelane {
+
+/// What Quantile does with the values that are NaN or +-infinity. The callers differ: a metric
+/// that is undefined in some episodes (no leader, so no time to collision) is left out of its
+/// statistics, while solve times and iteration counts are always finite.
+enum class NonFinite {
+  kDrop,  ///< removed before ranking; the quantile is that of the finite values
+  kKeep,  ///< ranked with the others (-inf first, +inf last); a NaN anywhere makes the result NaN
+};
+
+/// Quantile q in [0, 1] by linear interpolation between order statistics (Hyndman & Fan 1996,
+/// definition 7; numpy's default): with the n values sorted, x_0 <= ... <= x_{n-1}, h = q (n - 1)
+/// and l = floor(h), the result is x_l + (h - l) (x_{l+1} - x_l) (x_{n-1} when l = n - 1). q = 0
+/// gives the minimum, q = 1 the maximum, a single value is returned for every q.
+/// With kKeep an infinite order statistic on which h falls is returned as is, and between a
+/// finite and an infinite value the result is that infinity (between -inf and +inf: NaN).
+/// `empty_result` is returned when no value is left (an empty sample, or every value dropped);
+/// the callers choose NaN ("undefined") or 0.
+/// Throws std::invalid_argument when q is not in [0, 1].
+double Quantile(std::vector<double> values, double q, NonFinite non_finite, double empty_result);
+
+}  // namespace safelane

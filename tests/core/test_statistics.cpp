@@ -1,0 +1,65 @@
+// Quantile against closed-form values of definition 7 of Hyndman & Fan (1996): with n sorted
+// values and h = q (n - 1), x_floor(h) + (h - floor(h)) (x_floor(h)+1 - x_floor(h)). The samples
+// are chosen so that h and the results are exact in binary floating point where the checks use ==.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "safelane/core/statistics.hpp"
+
+using namespace safelane;
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+TEST_CASE("Quantile interpolates linearly between order statistics", "[unit][core]") {
+  const std::vector<double> v = {40, 10, 50, 30, 20};  // sorted 10 20 30 40 50, n - 1 = 4
+  for (NonFinite nf : {NonFinite::kDrop, NonFinite::kKeep}) {
+    CHECK(Quantile(v, 0.0, nf, kNaN) == 10.0);    // minimum
+    CHECK(Quantile(v, 1.0, nf, kNaN) == 50.0);    // maximum
+    CHECK(Quantile(v, 0.5, nf, kNaN) == 30.0);    // h = 2: the middle order statistic
+    CHECK(Quantile(v, 0.25, nf, kNaN) == 20.0);   // h = 1
+    CHECK(Quantile(v, 0.125, nf, kNaN) == 15.0);  // h = 0.5: halfway between 10 and 20
+    CHECK(Quantile(v, 0.875, nf, kNaN) == 45.0);  // h = 3.5
+    CHECK(Quantile(v, 0.9375, nf, kNaN) == 47.5); // h = 3.75
+  }
+  // An even count: the median is the mean of the two middle values (numpy: 2.5).
+  CHECK(Quantile({4, 1, 3, 2}, 0.5, NonFinite::kKeep, kNaN) == 2.5);
+  // numpy.quantile(range(1, 11), 0.9) = 9.1: h = 8.1, 9 + 0.1 (10 - 9).
+  CHECK(Quantile({1, 2, 3, 4, 5, 6, 7, 8, 9, 10}, 0.9, NonFinite::kKeep, kNaN) == Approx(9.1).epsilon(1e-15));
+  // One value answers every q.
+  for (double q : {0.0, 0.3, 1.0}) CHECK(Quantile({7}, q, NonFinite::kKeep, kNaN) == 7.0);
+}
+
+TEST_CASE("Quantile returns the caller's value for an empty sample", "[unit][core]") {
+  CHECK(std::isnan(Quantile({}, 0.5, NonFinite::kKeep, kNaN)));
+  CHECK(Quantile({}, 0.5, NonFinite::kKeep, 0.0) == 0.0);
+  CHECK(Quantile({}, 0.99, NonFinite::kDrop, -1.0) == -1.0);
+  // Every value dropped counts as empty.
+  CHECK(Quantile({kNaN, kInf, -kInf}, 0.5, NonFinite::kDrop, 0.0) == 0.0);
+}
+
+TEST_CASE("Quantile drops or keeps non-finite values as asked", "[unit][core]") {
+  const std::vector<double> v = {1, kNaN, 3, kInf, -kInf};
+  CHECK(Quantile(v, 0.5, NonFinite::kDrop, kNaN) == 2.0);  // the median of {1, 3}
+  CHECK(Quantile(v, 1.0, NonFinite::kDrop, kNaN) == 3.0);
+  // kKeep: a NaN makes the answer NaN, whatever q.
+  for (double q : {0.0, 0.5, 1.0}) CHECK(std::isnan(Quantile(v, q, NonFinite::kKeep, 0.0)));
+  // kKeep: infinities are ranked; on an order statistic they are returned, beside one they win.
+  const std::vector<double> w = {2, kInf, 1};  // sorted 1 2 inf
+  CHECK(Quantile(w, 0.0, NonFinite::kKeep, kNaN) == 1.0);  // 1 + 0 * (2 - 1), not disturbed by the inf
+  CHECK(Quantile(w, 0.5, NonFinite::kKeep, kNaN) == 2.0);  // h = 1 falls on 2; 0 * inf would be NaN
+  CHECK(Quantile(w, 0.75, NonFinite::kKeep, kNaN) == kInf);
+  CHECK(Quantile(w, 1.0, NonFinite::kKeep, kNaN) == kInf);
+  CHECK(Quantile({-kInf, 1}, 0.5, NonFinite::kKeep, kNaN) == -kInf);
+  CHECK(std::isnan(Quantile({-kInf, kInf}, 0.5, NonFinite::kKeep, 0.0)));
+  CHECK(Quantile({-kInf, kInf}, 0.0, NonFinite::kKeep, 0.0) == -kInf);
+}
+
+TEST_CASE("Quantile rejects q outside [0, 1]", "[unit][core]") {
+  for (double q : {-0.01, 1.01, kNaN}) CHECK_THROWS_AS(Quantile({1, 2}, q, NonFinite::kKeep, 0.0), std::invalid_argument);
+}
