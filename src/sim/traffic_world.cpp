@@ -8,29 +8,12 @@
 #include <utility>
 
 #include "safelane/core/error.hpp"
+#include "safelane/safety/collision.hpp"
 
 namespace safelane {
 
 namespace {
 constexpr double kEventTimeTolerance_s = 1e-9;  // an event at t fires in the step that starts at t
-
-// Separating-axis test of two oriented rectangles (centre, heading, length, width).
-bool RectanglesOverlap(double x1, double y1, double h1, double l1, double w1, double x2, double y2, double h2,
-                       double l2, double w2) {
-  const double dx = x2 - x1, dy = y2 - y1;
-  const double axes[4][2] = {{std::cos(h1), std::sin(h1)},
-                             {-std::sin(h1), std::cos(h1)},
-                             {std::cos(h2), std::sin(h2)},
-                             {-std::sin(h2), std::cos(h2)}};
-  for (const auto& ax : axes) {
-    const double r1 = 0.5 * l1 * std::abs(axes[0][0] * ax[0] + axes[0][1] * ax[1]) +
-                      0.5 * w1 * std::abs(axes[1][0] * ax[0] + axes[1][1] * ax[1]);
-    const double r2 = 0.5 * l2 * std::abs(axes[2][0] * ax[0] + axes[2][1] * ax[1]) +
-                      0.5 * w2 * std::abs(axes[3][0] * ax[0] + axes[3][1] * ax[1]);
-    if (std::abs(dx * ax[0] + dy * ax[1]) >= r1 + r2) return false;
-  }
-  return true;
-}
 }  // namespace
 
 const char* ToString(ScriptedEvent::Kind kind) {
@@ -418,8 +401,11 @@ void TrafficWorld::DetectCollisions() {
     const Body& p = bodies_[order[i]];
     for (std::size_t j = i + 1; j < order.size(); ++j) {
       const Body& q = bodies_[order[j]];
-      if (q.x - p.x > 0.5 * (std::hypot(p.length, p.width) + std::hypot(q.length, q.width))) break;
-      if (!RectanglesOverlap(p.x, p.y, p.heading, p.length, p.width, q.x, q.y, q.heading, q.length, q.width)) continue;
+      // Sorted by x: beyond the sum of the circumscribed radii (and the touching tolerance) no later body can touch p.
+      if (q.x - p.x > 0.5 * (std::hypot(p.length, p.width) + std::hypot(q.length, q.width)) + kTouchingTolerance_m)
+        break;
+      // The metrics' rule (safety/collision.hpp): closed rectangles, so touching is a collision.
+      if (!BoxesCollide({p.x, p.y, p.heading, p.length, p.width}, {q.x, q.y, q.heading, q.length, q.width})) continue;
       const int a = std::min(p.id, q.id), b = std::max(p.id, q.id);
       const bool known = std::any_of(collisions_.begin(), collisions_.end(),
                                      [&](const Collision& c) { return c.first_id == a && c.second_id == b; });

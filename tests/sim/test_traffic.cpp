@@ -2,7 +2,9 @@
 // time, the ego seen as a vehicle, collision detection.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <utility>
 
+#include "safelane/safety/collision.hpp"
 #include "safelane/sim/traffic_world.hpp"
 
 using namespace safelane;
@@ -201,6 +203,36 @@ TEST_CASE("Overlapping footprints are reported once as a collision", "[unit][sim
   REQUIRE(w.collisions().size() == 1);
   CHECK(w.collisions()[0].first_id == kEgoId);
   CHECK(w.collisions()[0].second_id == 1);
+}
+
+TEST_CASE("The world and the collision metric agree that touching is a collision", "[unit][sim]") {
+  // Bumper to bumper at heading 0 with lengths and positions exact in binary: the projections
+  // meet exactly, so the outcome is decided by the touching rule alone.
+  const Highway h;
+  const VehicleGeometry g{4.0, 1.8};
+  const auto [gap_m, collides] = GENERATE(std::make_pair(0.0, true), std::make_pair(-0.25, true),
+                                          std::make_pair(0.001, false));
+  CAPTURE(gap_m);
+  AgentState a = Car(1, 2, 0.0, 10.0, h);
+  a.speed_mps = 0.0;  // standing, and held there by IDM behind the ego
+  a.driver.mobil_enabled = false;
+  a.vehicle.geometry = g;
+  TrafficWorld w(h, {a});
+  VehicleState ego;
+  ego.x_m = g.length_m + gap_m;
+  ego.y_m = h.LaneCenterY(2);
+  ego.vx_mps = 0.0;
+  w.SetEgo(ego, 0.0, g);
+  w.Step(kDt);
+  REQUIRE(w.agents()[0].x_m == 0.0);
+  CHECK(w.collisions().size() == (collides ? 1u : 0u));
+
+  const double t = w.time_s();
+  const Trajectory ego_path({{t, ego.x_m, ego.y_m, 0.0, 0.0, 0.0}});
+  const VehicleTrack other{1, g, Trajectory({w.agents()[0].Point(t)})};
+  const CollisionCheck metric = FirstCollision(ego_path, g, {other}, {t});
+  CHECK(metric.collided == collides);
+  CHECK(BoxesCollide(FootprintAt(ego_path[0], g), FootprintAt(other.trajectory[0], g)) == collides);
 }
 
 TEST_CASE("The world rejects bad agents and events by name", "[unit][sim]") {

@@ -93,7 +93,8 @@ struct EgoSlot {
   TrajectoryPoint Point(double t_s) const;
 };
 
-/// First contact of two footprints (oriented rectangles).
+/// First contact of two footprints (oriented rectangles), by safety::BoxesCollide: touching
+/// (within kTouchingTolerance_m) counts, as in the collision metrics.
 struct Collision {
   double time_s = 0.0;
   int first_id = 0;
