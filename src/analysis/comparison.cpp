@@ -64,24 +64,7 @@ ComfortFigures PlanComfort(const LaneChangePlan& plan, double step_s) {
 
 namespace {
 
-VehicleTrack ConstantVelocityTrack(int id, const VehicleGeometry& g, double t0, double x0, double y0, double v,
-                                   double horizon_s) {
-  VehicleTrack tr;
-  tr.id = id;
-  tr.geometry = g;
-  std::vector<TrajectoryPoint> pts;
-  const int n = std::max(2, static_cast<int>(std::ceil(horizon_s / 0.1)) + 1);
-  for (int k = 0; k < n; ++k) {
-    TrajectoryPoint p;
-    p.t_s = t0 + 0.1 * k;
-    p.x_m = x0 + v * 0.1 * k;
-    p.y_m = y0;
-    p.speed_mps = v;
-    pts.push_back(p);
-  }
-  tr.trajectory = Trajectory(std::move(pts));
-  return tr;
-}
+constexpr double kLeaderSampleStep_s = 0.1;  // samples of the leader's constant-speed track
 
 }  // namespace
 
@@ -127,8 +110,8 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
     VehicleGeometry lg;
     lg.length_m = options.leader_length_m;
     // Leader's centre: ego front + front-to-front gap - half the leader's length.
-    obstacles.push_back(ConstantVelocityTrack(1, lg, 0.0, h.leader_gap_m - 0.5 * lg.length_m, h.start_y_m,
-                                              std::max(0.0, h.leader_speed_mps), horizon));
+    obstacles.push_back(ConstantSpeedTrack(1, h.leader_gap_m - 0.5 * lg.length_m, h.start_y_m,
+                                           std::max(0.0, h.leader_speed_mps), lg, horizon, kLeaderSampleStep_s));
     out.leader_constrained = true;
   }
   const LaneChangePlanner planner(options.planner, DefaultSafeDistanceModel(), road);

@@ -42,23 +42,7 @@ namespace {
 
 constexpr double kEgoLane = 2, kTargetLane = 3;
 
-VehicleTrack Straight(int id, const VehicleGeometry& g, double x0, double y, double v, double horizon_s) {
-  VehicleTrack t;
-  t.id = id;
-  t.geometry = g;
-  std::vector<TrajectoryPoint> pts;
-  const int n = static_cast<int>(std::ceil(horizon_s / 0.1)) + 1;
-  for (int k = 0; k < n; ++k) {
-    TrajectoryPoint p;
-    p.t_s = 0.1 * k;
-    p.x_m = x0 + v * p.t_s;
-    p.y_m = y;
-    p.speed_mps = v;
-    pts.push_back(p);
-  }
-  t.trajectory = Trajectory(std::move(pts));
-  return t;
-}
+constexpr double kOtherSampleStep_s = 0.1;  // samples of the other vehicles' constant-speed tracks
 
 }  // namespace
 
@@ -72,11 +56,11 @@ GapSweepCell EvaluateGapScene(const GapSweepScene& scene, const LaneChangePlanne
   const double y_ego = road.LaneCenterY(static_cast<int>(kEgoLane)), y_target = road.LaneCenterY(static_cast<int>(kTargetLane));
   std::vector<VehicleTrack> others;
   if (scene.lead.present)
-    others.push_back(Straight(1, scene.other_geometry, scene.lead.gap_m + half, y_target, v + scene.lead.relative_speed_mps, horizon));
+    others.push_back(ConstantSpeedTrack(1, scene.lead.gap_m + half, y_target, v + scene.lead.relative_speed_mps, scene.other_geometry, horizon, kOtherSampleStep_s));
   if (scene.lag.present)
-    others.push_back(Straight(2, scene.other_geometry, -(scene.lag.gap_m + half), y_target, v + scene.lag.relative_speed_mps, horizon));
+    others.push_back(ConstantSpeedTrack(2, -(scene.lag.gap_m + half), y_target, v + scene.lag.relative_speed_mps, scene.other_geometry, horizon, kOtherSampleStep_s));
   if (scene.leader.present)
-    others.push_back(Straight(3, scene.other_geometry, scene.leader.gap_m + half, y_ego, v + scene.leader.relative_speed_mps, horizon));
+    others.push_back(ConstantSpeedTrack(3, scene.leader.gap_m + half, y_ego, v + scene.leader.relative_speed_mps, scene.other_geometry, horizon, kOtherSampleStep_s));
 
   LaneChangeRequest req;
   req.ego.t_s = 0.0;

@@ -12,17 +12,6 @@
 
 namespace safelane {
 
-VehicleTrack ConstantSpeedTrack(int id, double x0_m, double y_m, double speed_mps, const VehicleGeometry& geometry) {
-  VehicleTrack t;
-  t.id = id;
-  t.geometry = geometry;
-  // Two samples; Trajectory::Sample interpolates between them and extrapolates at constant
-  // velocity beyond, so the position is exactly x0 + v t at every time.
-  const double t_end = 60.0;
-  t.trajectory = Trajectory({{0.0, x0_m, y_m, 0.0, speed_mps, 0.0}, {t_end, x0_m + speed_mps * t_end, y_m, 0.0, speed_mps, 0.0}});
-  return t;
-}
-
 MpcScenario NmpcReferenceScenario() {
   MpcScenario s;
   s.name = "reference";

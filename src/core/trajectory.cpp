@@ -67,4 +67,27 @@ TrajectoryPoint Trajectory::Sample(double t_s) const {
   return p;
 }
 
+VehicleTrack ConstantSpeedTrack(int id, double x0_m, double y_m, double speed_mps, const VehicleGeometry& geometry,
+                                double horizon_s, double step_s) {
+  if (!(std::isfinite(horizon_s) && horizon_s >= 0.0 && std::isfinite(step_s) && step_s > 0.0))
+    throw std::invalid_argument("ConstantSpeedTrack: needs horizon_s >= 0 and step_s > 0, got " +
+                                std::to_string(horizon_s) + " s and " + std::to_string(step_s) + " s");
+  VehicleTrack track;
+  track.id = id;
+  track.geometry = geometry;
+  const int n = std::max(2, static_cast<int>(std::ceil(horizon_s / step_s)) + 1);
+  std::vector<TrajectoryPoint> points;
+  points.reserve(n);
+  for (int k = 0; k < n; ++k) {
+    TrajectoryPoint p;
+    p.t_s = step_s * k;
+    p.x_m = x0_m + speed_mps * p.t_s;
+    p.y_m = y_m;
+    p.speed_mps = speed_mps;
+    points.push_back(p);
+  }
+  track.trajectory = Trajectory(std::move(points));
+  return track;
+}
+
 }  // namespace safelane

@@ -30,10 +30,6 @@ struct MpcScenario {
   std::vector<VehicleTrack> obstacles;
 };
 
-/// A track moving at constant speed along y = y_m from x = x0_m at t = 0.
-VehicleTrack ConstantSpeedTrack(int id, double x0_m, double y_m, double speed_mps,
-                                const VehicleGeometry& geometry = {});
-
 MpcScenario NmpcReferenceScenario();
 MpcScenario NmpcDefaultScenario();
 

@@ -48,4 +48,14 @@ struct VehicleTrack {
   Trajectory trajectory;
 };
 
+/// A vehicle driving along the road at constant speed: heading 0, y = y_m, x(t) = x0_m +
+/// speed_mps t. Sampled at t_k = k step_s, k = 0 .. max(1, ceil(horizon_s / step_s)), with
+/// x_k = x0_m + speed_mps t_k; Trajectory::Sample interpolates between the samples and
+/// extrapolates at the same velocity beyond them, so the motion is x0 + v t at every time up to
+/// rounding. The defaults give two samples, at 0 and 60 s, which is all Sample needs; with a
+/// finer step, points() holds the motion at that rate (and interpolation rounds differently).
+/// Throws std::invalid_argument unless horizon_s >= 0 and step_s > 0 are finite.
+VehicleTrack ConstantSpeedTrack(int id, double x0_m, double y_m, double speed_mps, const VehicleGeometry& geometry = {},
+                                double horizon_s = 60.0, double step_s = 60.0);
+
 }  // namespace safelane
