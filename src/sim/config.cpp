@@ -3,7 +3,6 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <set>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -11,6 +10,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/dynamics/tyre.hpp"
 #include "safelane/sim/scenario.hpp"
+#include "sim/strict_json.hpp"
 
 namespace safelane {
 
@@ -126,20 +126,16 @@ struct Writer {
 };
 
 struct Reader {
-  const json& j;
+  detail::StrictJsonObject object;
   std::string key;
-  std::set<std::string> known;
   template <typename T>
   void operator()(const char* name, T& x) {
-    known.insert(name);
-    const auto it = j.find(name);
-    if (it != j.end()) FromJ(*it, x, key + "." + name);
+    if (const json* v = object.Find(name)) FromJ(*v, x, key + "." + name);
   }
   template <typename E>
   void Enum(const char* name, E& x, const EnumNames<E>& names) {
-    known.insert(name);
-    const auto it = j.find(name);
-    if (it == j.end()) return;
+    const json* it = object.Find(name);
+    if (!it) return;
     std::string list;
     for (const auto& [n, e] : names) {
       if (it->is_string() && it->get<std::string>() == n) {
@@ -151,8 +147,7 @@ struct Reader {
     throw InvalidParameter(key + "." + name, "expected one of " + list + "; got " + it->dump());
   }
   void Finish() const {
-    for (const auto& item : j.items())
-      if (!known.count(item.key())) throw InvalidParameter(key + "." + item.key(), "unknown key");
+    if (const auto unknown = object.FirstUnknownKey()) throw InvalidParameter(key + "." + *unknown, "unknown key");
   }
 };
 
@@ -441,7 +436,7 @@ json ToJ(const T& x) {
 template <typename T>
 void FromJ(const json& j, T& x, const std::string& key) {
   if (!j.is_object()) throw InvalidParameter(key, "must be an object, got " + j.dump());
-  Reader r{j, key, {}};
+  Reader r{detail::StrictJsonObject(j), key};
   Fields<Reader>(r, x);
   r.Finish();
 }

@@ -5,10 +5,10 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <set>
 #include <sstream>
 
 #include "safelane/core/error.hpp"
+#include "sim/strict_json.hpp"
 
 namespace safelane {
 
@@ -26,11 +26,11 @@ std::string Show(double v) {
   return os.str();
 }
 
-// Reads one JSON object, remembering which keys were used; Finish() rejects the others.
+// Reads one JSON object (detail::StrictJsonObject); Finish() rejects the keys never asked for.
 class Reader {
  public:
-  Reader(const json& j, std::string path, const std::string& source) : j_(j), path_(std::move(path)), source_(source) {
-    if (!j_.is_object()) Fail("", "must be an object");
+  Reader(const json& j, std::string path, const std::string& source) : object_(j), path_(std::move(path)), source_(source) {
+    if (!object_.json().is_object()) Fail("", "must be an object");
   }
   [[noreturn]] void Fail(const std::string& key, const std::string& why) const {
     throw InputError(source_, 0, Key(key) + ": " + why);
@@ -40,12 +40,8 @@ class Reader {
     return path_.empty() ? key : path_ + "." + key;
   }
   const std::string& source() const { return source_; }
-  bool Has(const std::string& key) const { return j_.contains(key); }
-  const json* Get(const std::string& key) {
-    used_.insert(key);
-    const auto it = j_.find(key);
-    return it == j_.end() ? nullptr : &*it;
-  }
+  bool Has(const std::string& key) const { return object_.json().contains(key); }
+  const json* Get(const std::string& key) { return object_.Find(key); }
   double Number(const std::string& key, double def, double lo, double hi) {
     const json* v = Get(key);
     if (!v) return def;
@@ -93,8 +89,7 @@ class Reader {
     return r;
   }
   void Finish() const {
-    for (auto it = j_.begin(); it != j_.end(); ++it)
-      if (!used_.count(it.key())) Fail(it.key(), "unknown key");
+    if (const auto unknown = object_.FirstUnknownKey()) Fail(*unknown, "unknown key");
   }
 
  private:
@@ -112,10 +107,9 @@ class Reader {
       Fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(x));
     return static_cast<int>(x);
   }
-  const json& j_;
+  detail::StrictJsonObject object_;
   std::string path_;
   const std::string& source_;
-  std::set<std::string> used_;
 };
 
 DriverParameters ParseDriver(Reader& r, AgentType type, double speed_mps) {
