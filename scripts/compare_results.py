@@ -43,6 +43,8 @@ IGNORED_JSON_KEYS = [
     "*solve_ms*",                  # Ipopt solve times (simulate, sweep, nmpc; analyze: mean_solve_ms)
     "cpu_ms*", "eval_ms*",         # nmpc: CPU time per solve, evaluation time per solve
     "eval_fraction",               # nmpc: evaluation share of the wall time
+    "steps_over_*period",          # simulate, sweep: steps whose solve took over half / all of the period
+    "over_controller_limit", "over_period",  # nmpc: solves over the controller's limit / the period
     "peak_rss_kib*",               # closed-loop execution: memory high-water mark of the processes
 ]
 

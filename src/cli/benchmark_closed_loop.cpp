@@ -379,6 +379,21 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
                   stat("time_lost_s", "mean"), stat("min_thw_s", "median"), stat("max_drac_mps2", "mean"),
                   stat("rms_jerk_mps3", "mean"), stat("jerk_sign_changes_per_s", "mean"));
     }
+    // Deadline accounting against the 0.1 s control period (timing: machine-dependent).
+    std::printf("%-8s %16s %16s %14s %16s %16s\n", "variant", "solve p99 [ms]", "p99.9 [ms]", "max [ms]",
+                "steps > 50 %", "steps > 100 %");
+    std::printf("%-8s %16s %16s %14s %16s %16s\n", "", "median", "max", "max", "of period", "of period");
+    for (const std::string& v : variants) {
+      const auto& V = out["variants"][v];
+      auto stat = [&](const char* k, const char* which) {
+        const auto& x = V["metrics"][k][which];
+        return x.is_null() ? NAN : x.get<double>();
+      };
+      const double steps = stat("steps_over_half_period", "mean") * V["episodes"].get<int>();
+      const double missed = stat("steps_over_period", "mean") * V["episodes"].get<int>();
+      std::printf("%-8s %16.1f %16.1f %14.1f %16.0f %16.0f\n", v.c_str(), stat("solve_ms_p99", "median"),
+                  stat("solve_ms_p999", "max"), stat("solve_ms_max", "max"), steps, missed);
+    }
     for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
   }
   return errors.empty() ? kExitOk : kExitFailure;

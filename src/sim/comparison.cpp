@@ -312,6 +312,10 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   m.solve_ms_median = Quantile(solve_ms, 0.5, NonFinite::kKeep, kNoSolves);
   m.solve_ms_p99 = Quantile(solve_ms, 0.99, NonFinite::kKeep, kNoSolves);
   m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
+  m.solve_ms_p999 = Quantile(solve_ms, 0.999, NonFinite::kKeep, kNoSolves);
+  const double period_ms = 1e3 * dt;  // the control period (the plant runs at the scenario's step)
+  m.steps_over_half_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > 0.5 * period_ms; }));
+  m.steps_over_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > period_ms; }));
   m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
   run.log = controller.log();
   m.lane_change_aborts = controller.aborts();
@@ -356,6 +360,9 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"solve_ms_median", m.solve_ms_median},
           {"solve_ms_p99", m.solve_ms_p99},
           {"solve_ms_max", m.solve_ms_max},
+          {"solve_ms_p999", num(m.solve_ms_p999)},
+          {"steps_over_half_period", m.steps_over_half_period},
+          {"steps_over_period", m.steps_over_period},
           {"iterations_median", m.iterations_median},
           {"fallbacks", m.fallbacks},
           {"unsolved", m.unsolved},

@@ -171,13 +171,15 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
       "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks",
       "realtime_factor",  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
       "lane_change_reversals", "min_thw_s", "max_drac_mps2", "time_lost_s", "distance_m", "braking_onset_delay_s",
-      "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2"};  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
+      "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2",
+      "solve_ms_max", "solve_ms_p999", "steps_over_half_period", "steps_over_period"};  // timing, as solve_ms_*  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
   return names;
 }
 
 json SummaryStatistics(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"ci95", nullptr}};
+  if (v.empty())
+    return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"max", nullptr}, {"ci95", nullptr}};
   std::sort(v.begin(), v.end());  // also fixes the order of the sums below
   const auto q = [&](double p) { return Quantile(v, p, NonFinite::kDrop, std::numeric_limits<double>::quiet_NaN()); };
   double mean = 0;
@@ -188,7 +190,8 @@ json SummaryStatistics(std::vector<double> v) {
   var = v.size() > 1 ? var / (v.size() - 1) : 0.0;
   // 95 % confidence interval of the mean, normal approximation (the episodes are independent draws).
   const double half = 1.959964 * std::sqrt(var / v.size());
-  return {{"n", v.size()}, {"mean", mean}, {"median", q(0.5)}, {"p95", q(0.95)}, {"ci95", {mean - half, mean + half}}};
+  return {{"n", v.size()},   {"mean", mean},    {"median", q(0.5)},
+          {"p95", q(0.95)},  {"max", v.back()}, {"ci95", {mean - half, mean + half}}};
 }
 
 json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, const std::map<int, json>& records,
@@ -316,8 +319,10 @@ MergedShards MergeShards(const std::vector<std::pair<std::string, json>>& shards
 
 const std::vector<std::string>& NonDeterministicResultKeys() {
   // "timing": the wall-clock split of an episode's summary.json (controller, plant, traffic).
-  static const std::vector<std::string> keys = {"wall_s",       "execution",       "timing", "solve_ms_median",
-                                                "solve_ms_p99", "solve_ms_max", "realtime_factor"};
+  static const std::vector<std::string> keys = {"wall_s",          "execution",     "timing",
+                                                "solve_ms_median", "solve_ms_p99",  "solve_ms_max",
+                                                "solve_ms_p999",   "realtime_factor", "steps_over_half_period",
+                                                "steps_over_period"};
   return keys;
 }
 

@@ -194,9 +194,37 @@ TEST_CASE("episode metrics agree with the per-step series", "[integration][close
   CHECK(run.metrics.max_rai_gap == max_rai);
   CHECK(run.metrics.min_gap_m == min_gap);
   CHECK(run.metrics.max_decel_mps2 == max_dec);
+  // Surrogate measures, deadline accounting and chatter from the same series.
+  double min_thw = INFINITY, max_drac = 0;
+  int over_half = 0, over_full = 0, sign_changes = 0, last_sign = 0;
+  for (std::size_t k = 0; k < run.steps.size(); ++k) {
+    const StepRecord& r = run.steps[k];
+    min_thw = std::min(min_thw, r.thw_s);
+    max_drac = std::max(max_drac, r.drac_mps2);
+    over_half += r.solve_ms > 50.0 ? 1 : 0;  // the 0.1 s control period
+    over_full += r.solve_ms > 100.0 ? 1 : 0;
+    if (k == 0) continue;
+    const double jerk = (r.command.accel_mps2 - run.steps[k - 1].command.accel_mps2) / 0.1;
+    const int sign = std::abs(jerk) <= kChatterDeadband_mps3 ? 0 : jerk > 0 ? 1 : -1;
+    if (sign != 0 && last_sign != 0 && sign != last_sign) ++sign_changes;
+    if (sign != 0) last_sign = sign;
+  }
+  CHECK(std::isfinite(min_thw));  // the truck ahead is the relevant vehicle throughout
+  CHECK(run.metrics.min_thw_s == min_thw);
+  CHECK(run.metrics.max_drac_mps2 == max_drac);
+  CHECK(max_drac > 0.0);  // the ego closes on the braking truck
+  CHECK(run.metrics.steps_over_half_period == over_half);
+  CHECK(run.metrics.steps_over_period == over_full);
+  CHECK(run.metrics.solve_ms_p999 >= run.metrics.solve_ms_p99);
+  CHECK(run.metrics.solve_ms_p999 <= run.metrics.solve_ms_max);
+  const double duration = run.steps.back().t_s - run.steps.front().t_s;
+  CHECK(run.metrics.jerk_sign_changes_per_s == Approx(sign_changes / duration));
+  CHECK(run.metrics.distance_m == Approx(run.steps.back().ego.x_m - run.steps.front().ego.x_m));
   const nlohmann::json j = MetricsJson(run.metrics);
   for (const char* key : {"collision", "max_rai_gap", "mean_rai_gap", "min_gap_m", "min_ttc_s", "max_decel_mps2",
-                          "rms_jerk_mps3", "solve_ms_median", "solve_ms_p99", "fallbacks"})
+                          "rms_jerk_mps3", "solve_ms_median", "solve_ms_p99", "fallbacks", "solve_ms_p999",
+                          "steps_over_half_period", "steps_over_period", "lane_change_outcome", "time_lost_s",
+                          "min_thw_s", "max_drac_mps2", "jerk_sign_changes_per_s"})
     CHECK(j.contains(key));
 }
 

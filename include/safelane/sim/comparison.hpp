@@ -99,6 +99,12 @@ struct EpisodeMetrics {
   double prediction_ade_m = std::numeric_limits<double>::quiet_NaN();  ///< mean over steps and vehicles, over the MPC horizon
   double prediction_fde_m = std::numeric_limits<double>::quiet_NaN();  ///< at the horizon's end
   double solve_ms_median = 0.0, solve_ms_p99 = 0.0, solve_ms_max = 0.0;
+  /// Deadline accounting (timing figures: they change with the machine's speed): the 99.9th
+  /// percentile of the steps' solve times, and the steps whose solve took more than half of
+  /// and more than the whole control period (a real car would have missed the latter).
+  double solve_ms_p999 = 0.0;
+  int steps_over_half_period = 0;
+  int steps_over_period = 0;
   double iterations_median = 0.0;
   int fallbacks = 0;          ///< steps whose input came from a fallback
   int unsolved = 0;           ///< steps whose solve did not converge (fallback or not)
