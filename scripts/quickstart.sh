@@ -22,9 +22,8 @@ if [ "$mode" = test ]; then
 fi
 
 # The main job: both paper scenarios with LSTM-MPC, NIO-MPC, CV-MPC and oracle-MPC.
-rm -rf results.partial
-build/bin/safelane simulate --scenario all --variant all --out results.partial
-rm -rf results && mv results.partial results   # a complete run replaces the previous one
+# simulate writes into results.partial and replaces results only when the run is complete.
+build/bin/safelane simulate --scenario all --variant all --out results
 if /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
   /usr/bin/python3 scripts/plot_results.py results
 else

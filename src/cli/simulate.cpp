@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -36,6 +37,22 @@ std::string Fmt(double v, const char* f = "%.3f") {
   return b;
 }
 
+// An --out that exists and is not an earlier simulate result is refused (exit 2, a CLI
+// validator): it would be replaced whole at the end of the run. Empty: it may be replaced.
+std::string NotReplaceableOutput(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path out = fs::path(path).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();
+  std::error_code ec;
+  if (!fs::exists(out, ec) || (fs::is_directory(out, ec) && fs::is_empty(out, ec))) return {};
+  if (fs::is_regular_file(out / "summary.json", ec)) {
+    std::ifstream in(out / "summary.json");
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (j.is_object() && j.contains("scenarios") && j.contains("provenance")) return {};
+  }
+  return "'" + path + "' exists and is not a simulate result folder (the run replaces --out whole): choose a new folder or remove it";
+}
+
 int RunSimulate(const SimulateOptions& o) {
   if (o.config) o.config->Check();
   std::vector<std::string> scenarios =
@@ -51,13 +68,23 @@ int RunSimulate(const SimulateOptions& o) {
     if (o.seed >= 0) s = SampleScenario(s, static_cast<std::uint64_t>(o.seed));
     resolved.push_back(std::move(s));
   }
+  // Atomic output: everything is written into <out>.partial and renamed to <out> when the run
+  // is complete, so a stopped or failed run leaves no folder that looks complete. An existing
+  // <out> is replaced whole only when it is an earlier simulate result (NotReplaceableOutput,
+  // checked when the command line is parsed): rerunning one variant into it no longer leaves
+  // the old variants' folders beside the new one, and a folder of the user's is never removed.
+  std::filesystem::path out = std::filesystem::path(o.out_dir).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();  // "results/" -> "results"
+  const std::filesystem::path staging = out.string() + ".partial";
+  std::filesystem::remove_all(staging);
+  const std::string dir = staging.string();
   nlohmann::json summary = {{"scenarios", nlohmann::json::object()}};
   const bool tty = ShowProgress(o.quiet);
   for (const Scenario& s : resolved) {
     for (const std::string& v : variants) {
       if (tty) std::cerr << "\rsimulating " << s.name << " / " << v << "-mpc ...            " << std::flush;
       const VariantRun run = RunVariant(s, v, copt);
-      WriteVariantOutputs(o.out_dir + "/" + s.name + "/" + v, s, run, copt);
+      WriteVariantOutputs(dir + "/" + s.name + "/" + v, s, run, copt);
       nlohmann::json m = MetricsJson(run.metrics);
       m["predictor"] = run.predictor;
       m["status"] = run.episode.status;
@@ -82,8 +109,10 @@ int RunSimulate(const SimulateOptions& o) {
   summary["scenario_definitions"] = nlohmann::json::object();
   for (const Scenario& s : resolved) summary["scenario_definitions"][s.name] = ScenarioToJson(s);
   summary["provenance"] = ProvenanceJson();
-  std::filesystem::create_directories(o.out_dir);
-  WriteFileAtomically(o.out_dir + "/summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
+  std::filesystem::create_directories(dir);
+  WriteFileAtomically(dir + "/summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
+  std::filesystem::remove_all(out);  // an earlier result (NotReplaceableOutput), or nothing
+  std::filesystem::rename(staging, out);
   if (o.quiet) return kExitOk;
   std::printf("%-18s %-7s %-9s %8s %8s %9s %9s %9s %9s %9s %9s %5s\n", "scenario", "variant", "collision",
               "maxRAI", "meanRAI", "min gap", "min TTC", "max dec", "rms jerk", "solve med", "solve p99", "fallb");
@@ -133,6 +162,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
       ->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->check(kWritableDir)
+      ->check(CLI::Validator(NotReplaceableOutput, "FOLDER (new, or an earlier simulate result)", "ReplaceableOutput"))
       ->capture_default_str();
   sub->add_option("--models", opts->comparison.models, "Networks for lstm/nio: sim (lstm-sim, nio-sim) or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))

@@ -133,6 +133,8 @@ std::vector<Case> Cases() {
                {"afile/sub", "'afile' is a file, not a folder"}});
   c.push_back({"simulate: --out where no file can be made", {}, {"simulate", "--variant", "cv", "--out", "/proc/safelane-out"}, 2,
                {"/proc/safelane-out", "cannot create a file in '/proc'"}});
+  c.push_back({"simulate: --out a folder of the user's", {{"mine/notes.txt", "x"}}, {"simulate", "--variant", "cv", "--out", "mine"}, 2,
+               {"'mine' exists and is not a simulate result folder"}});
   c.push_back({"simulate: unknown variant", {}, {"simulate", "--variant", "lqr", "--out", "out"}, 2, {"--variant", "lqr"}});
   c.push_back({"simulate: non-numeric seed", {}, {"simulate", "--seed", "abc", "--out", "out"}, 2, {"--seed", "abc"}});
   c.push_back({"simulate: unknown models", {}, {"simulate", "--models", "big", "--out", "out"}, 2, {"--models", "big"}});
@@ -366,4 +368,33 @@ TEST_CASE("train prints its results table on stdout, progress on stderr", "[inte
   CHECK_THAT(r.out, Catch::Contains("| RMSE [m] |"));
   CHECK_THAT(r.out, Catch::Contains("wrote m.json"));
   CHECK_FALSE(Catch::Contains("| RMSE [m] |").match(r.err));
+}
+
+TEST_CASE("simulate replaces its --out whole and only when the run is complete", "[integration][reliability]") {
+  namespace fs = std::filesystem;
+  TempDir dir("atomic-out");
+  const std::vector<std::string> lc = {"simulate", "--scenario", "lane-change", "--quiet", "--out", "res", "--variant"};
+  auto with = [&](const std::string& v) { auto a = lc; a.push_back(v); return a; };
+  REQUIRE(RunCli(dir.path(), with("cv")).exit_code == 0);
+  REQUIRE(fs::is_directory(dir.path() / "res" / "lane-change" / "cv"));
+  fs::create_directories(dir.path() / "res" / "lane-change" / "stale");  // a variant of an older run
+  REQUIRE(RunCli(dir.path(), with("nio")).exit_code == 0);
+  CHECK(fs::is_directory(dir.path() / "res" / "lane-change" / "nio"));
+  CHECK_FALSE(fs::exists(dir.path() / "res" / "lane-change" / "stale"));  // not drawn beside the new run
+  CHECK_FALSE(fs::exists(dir.path() / "res" / "lane-change" / "cv"));
+  CHECK_FALSE(fs::exists(dir.path() / "res.partial"));
+
+  // Stopped by SIGTERM half a second into a 4 s run: the earlier result stays as it was, a new
+  // folder does not appear, and only the .partial folder says a run was under way.
+  for (const std::string out : {"res", "fresh"}) {
+    const std::string cmd = "cd " + safelane::test::Quote(dir.path().string()) + " && timeout -s TERM 0.5 " +
+                            safelane::test::Quote(SAFELANE_CLI_PATH) + " simulate --scenario all --variant all --quiet --out " +
+                            out + " >/dev/null 2>&1";
+    const int status = std::system(cmd.c_str());
+    INFO(out);
+    CHECK(WEXITSTATUS(status) == 124);  // timeout's code: the run was stopped, not finished
+  }
+  CHECK(fs::is_directory(dir.path() / "res" / "lane-change" / "nio"));
+  CHECK_FALSE(fs::exists(dir.path() / "res" / "emergency-braking"));
+  CHECK_FALSE(fs::exists(dir.path() / "fresh"));
 }
