@@ -5,15 +5,7 @@
 #   2. with --time-limit-s the limit is applied (here far below any solve's time, as on a very
 #      slow machine): the solves stop with time_limit and the file says it depends on the clock.
 # Run with -DSAFELANE=<binary> -DWORK_DIR=<folder>.
-file(REMOVE_RECURSE ${WORK_DIR})
-file(MAKE_DIRECTORY ${WORK_DIR})
-
-function(run)
-  execute_process(COMMAND ${SAFELANE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "safelane ${ARGN} failed (${rc}):\n${out}\n${err}")
-  endif()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/../support/cli_script.cmake)  # WORK_DIR afresh, run()
 
 function(expect what got want)
   if(NOT "${got}" STREQUAL "${want}")

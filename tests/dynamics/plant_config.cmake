@@ -4,16 +4,7 @@
 #      pulse differs (more mass, same tyres: more understeer);
 #   3. a negative mass is exit code 3, names vehicle.mass_kg, and writes no output folder.
 # Run with -DSAFELANE=<binary> -DWORK_DIR=<folder>.
-file(REMOVE_RECURSE ${WORK_DIR})
-file(MAKE_DIRECTORY ${WORK_DIR})
-
-function(run)
-  execute_process(COMMAND ${SAFELANE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "safelane ${ARGN} failed (${rc}):\n${out}\n${err}")
-  endif()
-  set(run_output "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/../support/cli_script.cmake)  # WORK_DIR afresh, run()
 
 run(config --defaults vehicle)
 set(car "${run_output}")

@@ -6,16 +6,7 @@
 #      must be identical, and the changed values must be in the record;
 #   5. a flag given on the command line overrides the file (--models).
 # Run with -DSAFELANE=<binary> -DWORK_DIR=<folder>.
-file(REMOVE_RECURSE ${WORK_DIR})
-file(MAKE_DIRECTORY ${WORK_DIR})
-
-function(run)
-  execute_process(COMMAND ${SAFELANE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "safelane ${ARGN} failed (${rc}):\n${out}\n${err}")
-  endif()
-  set(run_output "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/../support/cli_script.cmake)  # WORK_DIR afresh, run()
 
 # A 5 s version of the lane-change scenario (its later braking event removed).
 run(config --defaults scenario)
