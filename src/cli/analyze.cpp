@@ -265,7 +265,9 @@ int RunLaneChanges(const LaneChangeOptions& o) {
                    {"w_acc", cmp.planner.weights.lateral_accel_s3pm2}, {"w_jerk", cmp.planner.weights.lateral_jerk_s5pm2},
                    {"w_time", cmp.planner.weights.time_1ps}, {"algorithm", ToString(cmp.planner.algorithm)}}},
       {"closed_loop", o.closed_loop},
-      {"mpc", {{"horizon_steps", cmp.mpc.horizon_steps}, {"step_s", cmp.mpc.step_s}, {"max_iter", cmp.mpc.ipopt.max_iter}}},
+      {"mpc", {{"horizon_steps", cmp.mpc.horizon_steps}, {"step_s", cmp.mpc.step_s}, {"max_iter", cmp.mpc.ipopt.max_iter},
+               {"max_wall_time_s", cmp.mpc.ipopt.max_wall_time_s},
+               {"depends_on_wall_clock", cmp.mpc.ipopt.DependsOnWallClock()}}},
       {"plant", {{"period_s", cmp.plant.period_s}, {"vehicle", "bmw320i"}}},
       {"seed", nullptr}};
   out["wall_time_s"] = wall_s;
