@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -125,12 +126,17 @@ class MpiSession {
   void Receive(bool block, int& ranks_done, const std::function<void(const std::string&)>& on_record) const {
     while (ranks_done < size_ - 1) {
       MPI_Status st;
-      int flag = 1;
-      if (block)
-        SAFELANE_MPI(Probe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
-      else
-        SAFELANE_MPI(Iprobe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
-      if (!flag) return;
+      int flag = 0;
+      SAFELANE_MPI(Iprobe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+      if (!flag && !block) return;
+      if (!flag) {
+        // Waiting for the other ranks: MPI_Probe would poll in a loop on a core (Open MPI's
+        // progress engine spins), taking it from a rank that still runs episodes on a
+        // machine with no core to spare. A millisecond's sleep between polls costs nothing
+        // against episodes of seconds.
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       int n = 0;
       SAFELANE_MPI(Get_count)(&st, MPI_CHAR, &n);
       std::string buf(static_cast<std::size_t>(n), '\0');
