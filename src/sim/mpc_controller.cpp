@@ -41,8 +41,8 @@ Trajectory PlanTrajectory(const MpcSolution& sol) {
 MpcSettings ClosedLoopMpcSettings() {
   MpcSettings s = MpcSettings::DynamicDefault(-5.625, 5.625);  // road bounds are reset from the scenario
   s.ipopt.max_wall_time_s = kNoWallClockLimit_s;
-  // The primal-dual warm start gets the whole iteration budget: in the closed loop a new
-  // prediction every 0.2 s moves the obstacles enough that it often needs more than 10
+  // The primal-dual warm start gets the whole iteration budget: in the closed loop each new
+  // forecast moves the obstacles enough that it often needs more than 10
   // iterations, and the primal retry then started over (20-90 more). Base scenarios, all four
   // variants: 5130 iterations in all instead of 6354; 16 emergency-braking episodes: 1 fallback
   // step instead of 23, solve p99 31-56 ms instead of 58-82 ms (docs/closed-loop.md).

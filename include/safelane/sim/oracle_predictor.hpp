@@ -6,8 +6,8 @@
 // the ego does something else, agents that react to it deviate from the oracle's answer, which
 // is the honest meaning of "knowing the others' future" in an interactive simulation.
 //
-// It predicts from the world's present, which may be newer than the scene's last sample (the
-// observer samples at 5 Hz, the control runs at 10 Hz); requested times must not precede it.
+// It predicts from the world's present, which may be newer than the scene's last sample (when
+// the observer samples more slowly than the 10 Hz control); requested times must not precede it.
 // One rollout serves all agents of a call (PredictAll) and is cached for later Predict calls at
 // the same world time and times. Not thread-safe (the cache is mutable state).
 #include <map>
