@@ -173,6 +173,51 @@ std::string RunEpisodeLine(const Scenario& base, int index, const ClosedLoopBenc
   return line.dump() + "\n";
 }
 
+// A statistic of a variant's metric in an aggregated sweep (NaN where the file has null).
+double MetricStat(const nlohmann::json& variant, const char* metric, const char* statistic) {
+  const auto& x = variant["metrics"][metric][statistic];
+  return x.is_null() ? NAN : x.get<double>();
+}
+
+// The tables of `benchmark closed-loop`: risk, what it cost (efficiency and comfort,
+// docs/closed-loop.md), and the deadline accounting against the 0.1 s control period (timing:
+// machine-dependent).
+void PrintSweepTables(const nlohmann::json& out, const std::vector<std::string>& variants) {
+  std::printf("%-8s %10s %10s %16s %16s %16s %14s\n", "variant", "collisions", "fallbacks", "max RAI_gap mean",
+              "mean RAI_gap", "min gap [m] med", "max dec [m/s2]");
+  for (const std::string& v : variants) {
+    const auto& V = out["variants"][v];
+    std::printf("%-8s %10d %10d %16.3f %16.4f %16.2f %14.2f\n", v.c_str(), V["collisions"].get<int>(),
+                V["fallbacks"].get<int>(), MetricStat(V, "max_rai_gap", "mean"), MetricStat(V, "mean_rai_gap", "mean"),
+                MetricStat(V, "min_gap_m", "median"), MetricStat(V, "max_decel_mps2", "mean"));
+  }
+  std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "variant", "not completed", "reversed",
+              "completion med", "time lost [s]", "min THW med", "max DRAC", "rms jerk", "jerk sign");
+  std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "", "(of needed)", "", "[s]", "mean", "[s]",
+              "mean [m/s2]", "mean [m/s3]", "chg/s mean");
+  for (const std::string& v : variants) {
+    const auto& V = out["variants"][v];
+    const std::string not_completed = std::to_string(V["lane_change_not_completed"].get<int>()) + " / " +
+                                      std::to_string(V["lane_change_needed"].get<int>());
+    std::printf("%-8s %13s %9d %14.2f %13.2f %12.2f %13.2f %13.2f %12.2f\n", v.c_str(), not_completed.c_str(),
+                V["lane_change_reversed"].get<int>(), MetricStat(V, "lane_change_completion_s", "median"),
+                MetricStat(V, "time_lost_s", "mean"), MetricStat(V, "min_thw_s", "median"),
+                MetricStat(V, "max_drac_mps2", "mean"), MetricStat(V, "rms_jerk_mps3", "mean"),
+                MetricStat(V, "jerk_sign_changes_per_s", "mean"));
+  }
+  std::printf("%-8s %16s %16s %14s %16s %16s\n", "variant", "solve p99 [ms]", "p99.9 [ms]", "max [ms]",
+              "steps > 50 %", "steps > 100 %");
+  std::printf("%-8s %16s %16s %14s %16s %16s\n", "", "median", "max", "max", "of period", "of period");
+  for (const std::string& v : variants) {
+    const auto& V = out["variants"][v];
+    const int episodes = V["episodes"].get<int>();
+    std::printf("%-8s %16.1f %16.1f %14.1f %16.0f %16.0f\n", v.c_str(), MetricStat(V, "solve_ms_p99", "median"),
+                MetricStat(V, "solve_ms_p999", "max"), MetricStat(V, "solve_ms_max", "max"),
+                MetricStat(V, "steps_over_half_period", "mean") * episodes,
+                MetricStat(V, "steps_over_period", "mean") * episodes);
+  }
+}
+
 int RunBenchmark(const ClosedLoopBenchOptions& o) {
   if (o.episodes < 1 || o.episodes > 1000000) throw InvalidParameter("--episodes", "must be in [1, 1000000]");
   if (o.jobs < 1 || o.jobs > 256) throw InvalidParameter("--jobs", "must be in [1, 256]");
@@ -351,55 +396,7 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     std::printf("%s, %d episodes (seed %lld), %d process(es)%s, %.1f s\n", base.name.c_str(), o.episodes, o.seed,
                 mpi.size() > 1 ? mpi.size() : jobs, mpi.size() > 1 ? " (MPI ranks)" : "", wall_s);
     if (resumed > 0) std::printf("resumed: %zu episode(s) from the journal, %zu run now\n", resumed, new_done);
-    std::printf("%-8s %10s %10s %16s %16s %16s %14s\n", "variant", "collisions", "fallbacks", "max RAI_gap mean",
-                "mean RAI_gap", "min gap [m] med", "max dec [m/s2]");
-    for (const std::string& v : variants) {
-      const auto& V = out["variants"][v];
-      auto mean = [&](const char* k) {
-        const auto& x = V["metrics"][k]["mean"];
-        return x.is_null() ? NAN : x.get<double>();
-      };
-      auto med = [&](const char* k) {
-        const auto& x = V["metrics"][k]["median"];
-        return x.is_null() ? NAN : x.get<double>();
-      };
-      std::printf("%-8s %10d %10d %16.3f %16.4f %16.2f %14.2f\n", v.c_str(), V["collisions"].get<int>(),
-                  V["fallbacks"].get<int>(), mean("max_rai_gap"), mean("mean_rai_gap"), med("min_gap_m"),
-                  mean("max_decel_mps2"));
-    }
-    // Efficiency and comfort beside the risk: what a lower risk cost (docs/closed-loop.md).
-    std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "variant", "not completed", "reversed",
-                "completion med", "time lost [s]", "min THW med", "max DRAC", "rms jerk", "jerk sign");
-    std::printf("%-8s %13s %9s %14s %13s %12s %13s %13s %12s\n", "", "(of needed)", "", "[s]", "mean", "[s]",
-                "mean [m/s2]", "mean [m/s3]", "chg/s mean");
-    for (const std::string& v : variants) {
-      const auto& V = out["variants"][v];
-      auto stat = [&](const char* k, const char* which) {
-        const auto& x = V["metrics"][k][which];
-        return x.is_null() ? NAN : x.get<double>();
-      };
-      const std::string not_completed = std::to_string(V["lane_change_not_completed"].get<int>()) + " / " +
-                                        std::to_string(V["lane_change_needed"].get<int>());
-      std::printf("%-8s %13s %9d %14.2f %13.2f %12.2f %13.2f %13.2f %12.2f\n", v.c_str(), not_completed.c_str(),
-                  V["lane_change_reversed"].get<int>(), stat("lane_change_completion_s", "median"),
-                  stat("time_lost_s", "mean"), stat("min_thw_s", "median"), stat("max_drac_mps2", "mean"),
-                  stat("rms_jerk_mps3", "mean"), stat("jerk_sign_changes_per_s", "mean"));
-    }
-    // Deadline accounting against the 0.1 s control period (timing: machine-dependent).
-    std::printf("%-8s %16s %16s %14s %16s %16s\n", "variant", "solve p99 [ms]", "p99.9 [ms]", "max [ms]",
-                "steps > 50 %", "steps > 100 %");
-    std::printf("%-8s %16s %16s %14s %16s %16s\n", "", "median", "max", "max", "of period", "of period");
-    for (const std::string& v : variants) {
-      const auto& V = out["variants"][v];
-      auto stat = [&](const char* k, const char* which) {
-        const auto& x = V["metrics"][k][which];
-        return x.is_null() ? NAN : x.get<double>();
-      };
-      const double steps = stat("steps_over_half_period", "mean") * V["episodes"].get<int>();
-      const double missed = stat("steps_over_period", "mean") * V["episodes"].get<int>();
-      std::printf("%-8s %16.1f %16.1f %14.1f %16.0f %16.0f\n", v.c_str(), stat("solve_ms_p99", "median"),
-                  stat("solve_ms_p999", "max"), stat("solve_ms_max", "max"), steps, missed);
-    }
+    PrintSweepTables(out, variants);
     for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
   }
   return errors.empty() ? kExitOk : kExitFailure;

@@ -37,12 +37,18 @@ std::string Fmt(double v, const char* f = "%.3f") {
   return b;
 }
 
+// --out as one folder name, whatever its spelling ("results/", "./results").
+std::filesystem::path OutputFolder(const std::string& path) {
+  std::filesystem::path out = std::filesystem::path(path).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();  // a trailing slash
+  return out;
+}
+
 // An --out that exists and is not an earlier simulate result is refused (exit 2, a CLI
 // validator): it would be replaced whole at the end of the run. Empty: it may be replaced.
 std::string NotReplaceableOutput(const std::string& path) {
   namespace fs = std::filesystem;
-  fs::path out = fs::path(path).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();
+  const fs::path out = OutputFolder(path);
   std::error_code ec;
   if (!fs::exists(out, ec) || (fs::is_directory(out, ec) && fs::is_empty(out, ec))) return {};
   if (fs::is_regular_file(out / "summary.json", ec)) {
@@ -73,8 +79,7 @@ int RunSimulate(const SimulateOptions& o) {
   // <out> is replaced whole only when it is an earlier simulate result (NotReplaceableOutput,
   // checked when the command line is parsed): rerunning one variant into it no longer leaves
   // the old variants' folders beside the new one, and a folder of the user's is never removed.
-  std::filesystem::path out = std::filesystem::path(o.out_dir).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();  // "results/" -> "results"
+  const std::filesystem::path out = OutputFolder(o.out_dir);
   const std::filesystem::path staging = out.string() + ".partial";
   std::filesystem::remove_all(staging);
   const std::string dir = staging.string();

@@ -72,12 +72,14 @@ void LaneChangeMetrics(const Scenario& scenario, const Highway& road, double cen
   else m.lane_change_outcome = started ? "unfinished" : "not-started";
 }
 
-// Chatter of the applied acceleration command (EpisodeMetrics::jerk_sign_changes_per_s).
+// RMS jerk and chatter of the applied acceleration command (EpisodeMetrics::rms_jerk_mps3,
+// jerk_sign_changes_per_s, accel_second_difference_rms_mps2), jerk by differences between periods.
 void CommandSmoothness(const std::vector<StepRecord>& steps, double dt, EpisodeMetrics& m) {
   int sign_changes = 0, last_sign = 0;
-  double d2_sq = 0.0;
+  double jerk_sq = 0.0, d2_sq = 0.0;
   for (std::size_t k = 1; k < steps.size(); ++k) {
     const double jerk = (steps[k].command.accel_mps2 - steps[k - 1].command.accel_mps2) / dt;
+    jerk_sq += jerk * jerk;
     const int sign = jerk > kChatterDeadband_mps3 ? 1 : jerk < -kChatterDeadband_mps3 ? -1 : 0;
     if (sign != 0 && last_sign != 0 && sign != last_sign) ++sign_changes;
     if (sign != 0) last_sign = sign;
@@ -87,6 +89,7 @@ void CommandSmoothness(const std::vector<StepRecord>& steps, double dt, EpisodeM
     }
   }
   const double duration = steps.size() > 1 ? steps.back().t_s - steps.front().t_s : 0.0;
+  m.rms_jerk_mps3 = steps.size() > 1 ? std::sqrt(jerk_sq / (steps.size() - 1)) : 0.0;
   m.jerk_sign_changes_per_s = duration > 0 ? sign_changes / duration : 0.0;
   m.accel_second_difference_rms_mps2 = steps.size() > 2 ? std::sqrt(d2_sq / (steps.size() - 2)) : 0.0;
 }
@@ -166,8 +169,7 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   // Per step: the actual risk and surrogate measures from the recording; the controller's log.
   EpisodeMetrics& m = run.metrics;
   std::vector<double> solve_ms, iterations, ade_all, fde_all;
-  double speed_sum = 0.0, jerk_sq = 0.0;
-  int jerk_n = 0;
+  double speed_sum = 0.0;
   const double dt = scenario.time_step_s;
   for (std::size_t k = 0; k < log.size() && k < instants.size(); ++k) {
     const Instant& in = instants[k];
@@ -281,22 +283,15 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     if (l.prediction_faults > 0) ++m.prediction_fault_steps;
     run.steps.push_back(std::move(s));
   }
-  // Longitudinal deceleration and jerk of the applied acceleration command (the plant holds it).
-  for (std::size_t k = 0; k < run.steps.size(); ++k) {
-    m.max_decel_mps2 = std::max(m.max_decel_mps2, -run.steps[k].command.accel_mps2);
-    if (k > 0) {
-      const double j = (run.steps[k].command.accel_mps2 - run.steps[k - 1].command.accel_mps2) / dt;
-      jerk_sq += j * j;
-      ++jerk_n;
-    }
-  }
+  // Longitudinal deceleration of the applied acceleration command (the plant holds it); its
+  // jerk and chatter: CommandSmoothness.
+  for (const StepRecord& s : run.steps) m.max_decel_mps2 = std::max(m.max_decel_mps2, -s.command.accel_mps2);
   const double n = std::max<std::size_t>(run.steps.size(), 1);
   m.collision = run.episode.ego_collided;
   m.mean_rai_gap /= n;
   m.mean_rai_field /= n;
   m.mean_rai_gap_predicted /= n;
   m.mean_speed_mps = speed_sum / n;
-  m.rms_jerk_mps3 = jerk_n ? std::sqrt(jerk_sq / jerk_n) : 0.0;
   if (!ade_all.empty()) {
     double sum = 0;
     for (double a : ade_all) sum += a;
@@ -317,7 +312,7 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   m.steps_over_half_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > 0.5 * period_ms; }));
   m.steps_over_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > period_ms; }));
   m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
-  run.log = controller.log();
+  run.log = controller.TakeLog();  // moved, not copied: every step's forecasts and plan
   m.lane_change_aborts = controller.aborts();
   LaneChangeMetrics(scenario, road, options.lane_centre_tolerance_m, run.steps, controller.aborts(), m);
   CommandSmoothness(run.steps, dt, m);

@@ -351,11 +351,13 @@ TEST_CASE("the base scenario and family member 0 are told apart in the results",
   REQUIRE(base.exit_code == 0);
   REQUIRE(m0.exit_code == 0);
   const auto read = [&](const std::string& rel) { return nlohmann::json::parse(safelane::test::ReadAll(dir.path() / rel)); };
-  CHECK(read("base/summary.json")["settings"]["member"].is_null());
-  CHECK(read("base/lane-change/cv/summary.json")["member"].is_null());
-  CHECK(read("m0/summary.json")["settings"]["member"] == 0);
-  CHECK(read("m0/lane-change#0/cv/summary.json")["member"] == 0);
-  CHECK(read("m0/lane-change#0/cv/summary.json")["seed"] == 0);
+  // at(): a missing key is an error, not a null.
+  CHECK(read("base/summary.json").at("settings").at("member").is_null());
+  CHECK(read("base/lane-change/cv/summary.json").at("member").is_null());
+  CHECK(read("base/lane-change/cv/summary.json").at("seed").is_null());
+  CHECK(read("m0/summary.json").at("settings").at("member") == 0);
+  CHECK(read("m0/lane-change#0/cv/summary.json").at("member") == 0);
+  CHECK(read("m0/lane-change#0/cv/summary.json").at("seed") == 0);
 }
 
 TEST_CASE("train prints its results table on stdout, progress on stderr", "[integration][reliability]") {

@@ -54,8 +54,8 @@ struct MpcControllerOptions {
   double abort_check_step_s = 0.2;  ///< spacing of the abort check along the rest of the path
   /// The point of no return of a lane change: once the ego's centre is across the lane marking
   /// (Highway::LaneAt of its centre is the target lane), or would cross it before the car could
-  /// stop its lateral motion (LateralStopY: y'^2 / (2 a_y,max) + 0.2 s of y'; an abort just
-  /// short of the marking carried the centre 0.1 m across it and back), the change is
+  /// stop its lateral motion (LateralStopY: y'^2 / (2 a_y,max) + 0.2 s of y'; otherwise an
+  /// abort just short of the marking can carry the centre across it and back), the change is
   /// committed. It is no longer
   /// aborted, the MPC's lateral bounds leave out the source lane (the car may not go back
   /// farther than it is), and a closing gap in the target lane is resolved longitudinally, by
@@ -152,6 +152,8 @@ class MpcController : public EgoController {
   ControlInput Step(const EgoObservation& obs) override;
 
   const std::vector<MpcStepLog>& log() const { return log_; }
+  /// The log, moved out (the controller's is empty afterwards, as after Reset).
+  std::vector<MpcStepLog> TakeLog() { return std::move(log_); }
   /// Null before the first step when made by a factory.
   const Predictor* predictor() const { return predictor_.get(); }
   int lane_changes_started() const { return changes_started_; }
