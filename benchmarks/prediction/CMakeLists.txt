@@ -1,6 +1,6 @@
 # Prediction benchmarks: programs that print figures (no timed tests).
 add_executable(bench_ngsim_throughput bench_ngsim_throughput.cpp)
-target_link_libraries(bench_ngsim_throughput PRIVATE safelane::prediction)
+target_link_libraries(bench_ngsim_throughput PRIVATE safelane::prediction nlohmann_json::nlohmann_json)
 safelane_executable_flags(bench_ngsim_throughput)
 
 add_executable(bench_lstm_vs_torch bench_lstm_vs_torch.cpp)

@@ -22,6 +22,7 @@
 
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/core/provenance.hpp"
 #include "safelane/prediction/predictors.hpp"
 #include "safelane/prediction/training.hpp"
 
@@ -125,8 +126,9 @@ int main(int argc, char** argv) {
   nlohmann::json out = {{"benchmark", "lstm_vs_torch"}, {"batch", batch}, {"encoder_hidden", arch.encoder_hidden},
                         {"decoder_hidden", arch.decoder_hidden}, {"safelane_train_step_ms", train_ms},
                         {"safelane_infer8_ms", infer_ms}, {"safelane_predict_all_8_ms", predict8_ms},
-                        {"inference_kernel", nn::simd::InferenceKernelDescription()},
-                        {"commit", GetBuildInfo().commit}, {"machine", MachineDescription()}};
+                        {"provenance", nlohmann::json::object()}};
+  VisitFields(CurrentProvenance(nn::simd::InferenceKernelDescription()),
+              [&](const char* key, const std::string& value) { out["provenance"][key] = value; });
   // The comparison is against PyTorch on OpenBLAS. Debian selects libblas.so.3 through an
   // alternative that an administrator can pin to the reference BLAS (then PyTorch runs 5x
   // slower and the ratio flatters us); when OpenBLAS is installed, load it for PyTorch directly.

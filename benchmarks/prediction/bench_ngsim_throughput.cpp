@@ -12,12 +12,13 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <iostream>
 #include <random>
 #include <string>
 
 #include "safelane/core/io.hpp"
-#include "safelane/core/version.hpp"
+#include "safelane/core/provenance.hpp"
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/training.hpp"
 
@@ -120,14 +121,12 @@ int main(int argc, char** argv) {
   std::printf("parse only            %7.2f s  %7.1f MB/s  %6.2f M records/s\n", parse_s, mb / parse_s, records / parse_s / 1e6);
   std::printf("protocol (windows)    %7.2f s  %7.1f MB/s  (target >= 100 MB/s on one core)\n", full_s, mb / full_s);
   if (!json.empty()) {
-    const BuildInfo& b = GetBuildInfo();
-    WriteFileAtomically(json, [&](std::ostream& os) {
-      os << "{\"benchmark\":\"ngsim_throughput\",\"file_mb\":" << mb << ",\"records\":" << records << ",\"tracks\":" << tracks
-         << ",\"windows\":" << windows << ",\"parse_s\":" << parse_s << ",\"parse_mb_per_s\":" << mb / parse_s
-         << ",\"protocol_s\":" << full_s << ",\"protocol_mb_per_s\":" << mb / full_s << ",\"commit\":\"" << b.commit
-         << "\",\"compiler\":\"" << b.compiler << "\",\"build_type\":\"" << b.build_type << "\",\"machine\":\""
-         << MachineDescription() << "\"}\n";
-    });
+    nlohmann::json out = {{"benchmark", "ngsim_throughput"}, {"file_mb", mb}, {"records", records},
+                          {"tracks", tracks}, {"windows", windows}, {"parse_s", parse_s},
+                          {"parse_mb_per_s", mb / parse_s}, {"protocol_s", full_s}, {"protocol_mb_per_s", mb / full_s}};
+    out["provenance"] = nlohmann::json::object();
+    VisitFields(CurrentProvenance(""), [&](const char* key, const std::string& value) { out["provenance"][key] = value; });
+    WriteFileAtomically(json, [&](std::ostream& os) { os << out.dump() << '\n'; });
   }
   return 0;
 }

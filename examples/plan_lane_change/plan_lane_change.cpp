@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "safelane/core/io.hpp"
-#include "safelane/core/version.hpp"
+#include "safelane/core/provenance.hpp"
 #include "safelane/planning/lane_change_planner.hpp"
 #include "safelane/safety/risk.hpp"
 
@@ -119,7 +119,8 @@ int main(int argc, char** argv) {
       os << ',' << risk.samples[k].rai_gap << ',' << risk.samples[k].rai_field << '\n';
     }
   });
-  const BuildInfo& b = GetBuildInfo();
+  nlohmann::json provenance = nlohmann::json::object();  // the block every result file carries
+  VisitFields(CurrentProvenance(""), [&](const char* key, const std::string& value) { provenance[key] = value; });
   const nlohmann::json summary = {
       {"example", "plan_lane_change"},
       {"scene", {{"ego_speed_mps", 25.0}, {"leader", "+60 m, 22 m/s, lane 2"}, {"target_lead", "+35 m, 26 m/s, lane 3"},
@@ -135,8 +136,7 @@ int main(int argc, char** argv) {
       {"plan", {{"min_safety_margin_m", plan.min_safety_margin_m}, {"critical_obstacle_id", plan.critical_obstacle_id},
                 {"peak_lateral_accel_mps2", plan.peak_lateral_accel_mps2}, {"max_rai_gap", risk.max_rai_gap},
                 {"max_rai_field", risk.max_rai_field}}},
-      {"provenance", {{"version", b.version}, {"commit", b.commit}, {"compiler", b.compiler}, {"build_type", b.build_type},
-                      {"nlopt", b.nlopt_version}, {"eigen", b.eigen_version}, {"machine", MachineDescription()}}}};
+      {"provenance", provenance}};
   WriteFileAtomically(out_dir + "/plan_lane_change.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
   std::printf("plan: wait %.2f s, change over %.2f s / %.1f m; smallest margin to the Gipps distance %.2f m (vehicle %d)\n",
               plan.start_delay_s, plan.duration_s, plan.length_m, plan.min_safety_margin_m, plan.critical_obstacle_id);

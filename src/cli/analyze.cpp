@@ -70,15 +70,6 @@ struct GapSweepCliOptions {
   bool quiet = false;
 };
 
-nlohmann::json Provenance() {
-  const BuildInfo& b = GetBuildInfo();
-  return {{"commit", b.commit},
-          {"machine", MachineDescription()},
-          {"blas", LoadedBlasLibrary()},  // the re-planned changes are tracked by the MPC (MUMPS)
-          {"versions",
-           {{"safelane", b.version}, {"compiler", b.compiler}, {"build_type", b.build_type}, {"ipopt", b.ipopt_version},
-            {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version}, {"eigen", b.eigen_version}}}};
-}
 
 // The plotting script: $SAFELANE_SOURCE_DIR/scripts, then the source tree above an in-tree
 // build folder (<src>/<build>/bin/safelane), then ./scripts.
@@ -248,8 +239,7 @@ int RunLaneChanges(const LaneChangeOptions& o) {
                      {"dropped_small_displacement", dropped_small}};
   out["errors"] = errors;
   out["records"] = records;
-  const nlohmann::json prov = Provenance();
-  for (const auto& [k, v] : prov.items()) out[k] = v;
+  out["provenance"] = ProvenanceJson();
   out["settings"] = {
       {"data", o.data},
       {"max_tracks", o.max_tracks},
@@ -308,7 +298,7 @@ int RunGapSweepCli(const GapSweepCliOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<GapSweepCell> cells = RunGapSweep(g);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json out = Provenance();
+  nlohmann::json out = {{"provenance", ProvenanceJson()}};
   auto veh = [](const SweepVehicle& v) {
     return nlohmann::json{{"present", v.present}, {"gap_m", v.gap_m}, {"relative_speed_mps", v.relative_speed_mps}};
   };

@@ -156,11 +156,6 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
                     {"final_state_closed_loop_warm",
                      std::vector<double>(c.final_state_warm.data(), c.final_state_warm.data() + c.final_state_warm.size())}};
   }
-  const BuildInfo& b = GetBuildInfo();
-  out["machine"] = MachineDescription();
-  out["commit"] = b.commit;
-  out["versions"] = {{"safelane", b.version}, {"ipopt", b.ipopt_version}, {"compiler", b.compiler},
-                     {"build_type", b.build_type}, {"eigen", b.eigen_version}};
   out["settings"] = {{"closed_loop_steps", o.steps}, {"cold_repeats", o.cold_repeats},
                      {"warm_start", o.warm_start}, {"ipopt_options", o.ipopt_options},
                      {"ipopt_defaults", o.ipopt_defaults},

@@ -21,7 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "safelane/core/error.hpp"
-#include "safelane/core/version.hpp"
+#include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
 #include "safelane/sim/config.hpp"
 
@@ -148,14 +148,8 @@ inline std::string HelpFooter(const std::string& examples) {
 /// Progress displays go to stderr, and only when it is a terminal and not --quiet.
 inline bool ShowProgress(bool quiet) { return !quiet && ::isatty(STDERR_FILENO); }
 
-/// The provenance block of a result file: commit, versions of the toolkit and its solvers,
-/// compiler, the build of the LSTM inference in use (nn.hpp), the BLAS under MUMPS, machine.
-inline nlohmann::json ProvenanceJson() {
-  const BuildInfo& b = GetBuildInfo();
-  return {{"version", b.version},        {"commit", b.commit},          {"compiler", b.compiler},
-          {"ipopt", b.ipopt_version},    {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
-          {"eigen", b.eigen_version},    {"prediction_kernel", nn::simd::InferenceKernelDescription()},
-          {"blas", LoadedBlasLibrary()}, {"machine", MachineDescription()}};
-}
+/// The provenance block of a result file (safelane/core/provenance.hpp), with the LSTM
+/// inference build this process uses.
+inline nlohmann::json ProvenanceJson() { return ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription())); }
 
 }  // namespace safelane::cli

@@ -6,7 +6,7 @@ add_custom_target(safelane_git_commit
   VERBATIM)
 
 safelane_add_module(core
-  SOURCES validate.cpp geometry.cpp highway.cpp trajectory.cpp version.cpp io.cpp statistics.cpp ${commit_file}
+  SOURCES validate.cpp geometry.cpp highway.cpp trajectory.cpp version.cpp provenance.cpp io.cpp statistics.cpp ${commit_file}
   DEPS Eigen3::Eigen)
 add_dependencies(safelane_core safelane_git_commit)
 target_compile_definitions(safelane_core PRIVATE

@@ -13,7 +13,7 @@
 
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
-#include "safelane/core/version.hpp"
+#include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
 
 namespace safelane {
@@ -390,7 +390,6 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
   }
   const Validation v = Validate(model.networks, val, model.normalisation, F, N, 256);
 
-  const BuildInfo& bi = GetBuildInfo();
   json training = {
       {"data", {{"source", data.source}, {"tracks", data.tracks.size()}, {"train_windows", train_w.size()},
                 {"validation_windows", val_w.size()}, {"split", "by vehicle id 70/10/20, seed " + std::to_string(data.options.split_seed)}}},
@@ -405,8 +404,7 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
       {"stopped_early", stopped_early},
       {"history", history},
       {"wall_time_s", elapsed()},
-      {"provenance", {{"version", bi.version}, {"commit", bi.commit}, {"compiler", bi.compiler}, {"eigen", bi.eigen_version},
-                      {"prediction_kernel", nn::simd::InferenceKernelDescription()}, {"machine", MachineDescription()}}}};
+      {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
   model.training_json = training.dump();
   json metrics = {{"validation", {{"rmse_m", v.rmse_m}, {"rmse_5s_m", v.rmse_5s_m}}}};
   if (intention) {

@@ -12,6 +12,8 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/prediction/nn.hpp"
+#include "core/provenance_json.hpp"
 #include "safelane/sim/traffic_world.hpp"
 
 namespace safelane {
@@ -223,8 +225,7 @@ DatasetStats GenerateDataset(const std::string& out_dir, const DatasetOptions& o
                       {"lane_changes", st.lane_changes}, {"collisions", st.collisions},
                       {"simulated_s", st.simulated_s}, {"traffic_wall_s", st.traffic_wall_s}}},
       {"episodes", episodes_json},
-      {"provenance", {{"version", b.version}, {"commit", b.commit}, {"compiler", b.compiler},
-                      {"build_type", b.build_type}, {"machine", MachineDescription()}}}};
+      {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
   WriteFileAtomically((fs::path(out_dir) / "manifest.json").string(), [&](std::ostream& os) { os << manifest.dump(2) << '\n'; });
 
   std::ostringstream bl;

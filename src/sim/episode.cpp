@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "safelane/core/io.hpp"
-#include "safelane/core/version.hpp"
+#include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
 
 namespace safelane {
@@ -146,7 +146,6 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
   json events = json::array();
   for (const EventLogEntry& e : r.events)
     events.push_back({{"event", e.event_index}, {"time_s", e.time_s}, {"what", e.what}});
-  const BuildInfo& b = GetBuildInfo();
   return {{"scenario", ScenarioToJson(scenario)},
           {"scenario_source", scenario.source},
           // member and seed: null for the base scenario, the member index and its seed otherwise
@@ -164,10 +163,7 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
           {"timing", {{"simulated_s", r.simulated_s}, {"wall_s", r.wall_s}, {"traffic_wall_s", r.traffic_wall_s},
                       {"plant_wall_s", r.plant_wall_s}, {"controller_wall_s", r.controller_wall_s},
                       {"real_time_factor", r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0}}},
-          {"provenance", {{"version", b.version}, {"commit", b.commit}, {"compiler", b.compiler},
-                          {"build_type", b.build_type}, {"sundials", b.sundials_version}, {"eigen", b.eigen_version},
-                          {"prediction_kernel", nn::simd::InferenceKernelDescription()}, {"blas", LoadedBlasLibrary()},
-                          {"machine", MachineDescription()}}}};
+          {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
 }
 
 }  // namespace safelane

@@ -11,5 +11,5 @@ else()
 endif()
 safelane_add_test(test_analysis_ngsim LABEL integration
   SOURCES test_ngsim_cli.cpp
-  DEPS nlohmann_json::nlohmann_json)
+  DEPS safelane::core nlohmann_json::nlohmann_json)
 target_compile_definitions(test_analysis_ngsim PRIVATE SAFELANE_ANALYSIS_CLI="${analysis_cli}")

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "support/provenance.hpp"
 #include "support/shared_data.hpp"
 
 namespace {
@@ -46,8 +47,7 @@ TEST_CASE("analyze lane-changes on four subset tracks writes the documented resu
   CHECK(j["planned_more_comfortable_fraction"].is_number());
   CHECK(j["planned_faster_fraction"].is_number());
   CHECK(j["records"].size() == j["lane_changes"].get<std::size_t>());
-  CHECK(j["commit"].is_string());
-  CHECK(j["machine"].is_string());
+  safelane::test::CheckProvenanceBlock(j.at("provenance"));
   CHECK(j["settings"]["smoothing"]["filter"] == "savitzky-golay");
   REQUIRE(j["tracked_count"].get<int>() >= 1);
   CHECK(j["tracking_error_m"]["rms"]["median"].get<double>() < kTrackabilityTarget_m);
@@ -75,6 +75,6 @@ TEST_CASE("analyze gap-sweep writes its cells", "[integration][analysis]") {
   std::ifstream in(json);
   const nlohmann::json j = nlohmann::json::parse(in);
   CHECK(j["cells"].size() == 2 * 1 * 3);
-  CHECK(j["commit"].is_string());
+  safelane::test::CheckProvenanceBlock(j.at("provenance"));
   std::filesystem::remove_all(dir);
 }

@@ -1,3 +1,3 @@
 safelane_add_test(test_core LABEL unit
-  SOURCES test_highway.cpp test_trajectory.cpp test_validation.cpp test_statistics.cpp
-  DEPS safelane::core)
+  SOURCES test_highway.cpp test_trajectory.cpp test_validation.cpp test_statistics.cpp test_provenance.cpp
+  DEPS safelane::core nlohmann_json::nlohmann_json)

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "safelane/prediction/ngsim.hpp"
+#include "support/provenance.hpp"
 #include "safelane/sim/dataset.hpp"
 
 using namespace safelane;
@@ -39,7 +40,8 @@ TEST_CASE("Generated tracks have the subset's header and read back with the subs
   CHECK(st.tracks > 20);
   CHECK(st.collisions == 0);
   CHECK(fs::exists(dir / "README.md"));
-  CHECK(fs::exists(dir / "manifest.json"));
+  REQUIRE(fs::exists(dir / "manifest.json"));
+  safelane::test::CheckProvenanceBlock(nlohmann::json::parse(Slurp(dir / "manifest.json")).at("provenance"));
   const std::vector<std::string> files = ListSubsetFiles((dir / "tracks").string());
   CHECK(static_cast<int>(files.size()) == st.tracks);
   std::ifstream first(files.front());
