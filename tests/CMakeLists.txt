@@ -9,8 +9,11 @@ function(safelane_add_test name)
   target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain ${ARG_DEPS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
   safelane_executable_flags(${name})
+  # --warn NoTests: a test whose filter matches no test case fails instead of passing silently
+  # (a name with an unbalanced bracket once merged nine test cases into one that ran none).
   catch_discover_tests(${name}
     TEST_PREFIX "${name}:"
+    EXTRA_ARGS --warn NoTests
     PROPERTIES LABELS ${ARG_LABEL}
     ENVIRONMENT "SAFELANE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()

@@ -83,7 +83,7 @@ TEST_CASE("a brisk synthetic human change against its re-plan: both sides have t
   CHECK(c.human_path.front().x_m == Approx(tr.x_m[h.start_index] - h.start_x_m).margin(1e-9));
 }
 
-TEST_CASE("a recorded leader is given to the planner; a gap too short is re-planned without it", "[unit][analysis]") {
+TEST_CASE("a recorded leader is given to the planner and a gap too short is re-planned without it", "[unit][analysis]") {
   const Quintic q{10.0, 5.0, 3.6};
   LateralTrack tr = MakeTrack(30.0, 15.0, [&](double t) { return q.Y(t); });
   LaneChangeComparisonOptions opt;

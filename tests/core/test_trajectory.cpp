@@ -39,7 +39,7 @@ TEST_CASE("trajectory rejects non-increasing or non-finite samples", "[unit][cor
   CHECK_THROWS(Trajectory().Sample(0.0));
 }
 
-TEST_CASE("WrapAngle maps to (-pi, pi]", "[unit][core]") {
+TEST_CASE("WrapAngle maps every angle into the half-open interval from -pi to pi", "[unit][core]") {
   CHECK(WrapAngle(kPi) == Approx(kPi));
   CHECK(WrapAngle(-kPi) == Approx(kPi));
   CHECK(WrapAngle(3 * kPi / 2) == Approx(-kPi / 2));

@@ -343,7 +343,7 @@ void MemoryBatch(std::mt19937_64& rng, int T, int B, std::vector<Matrix<float>>&
 }
 }  // namespace
 
-TEST_CASE("An LSTM learns a task that needs memory; a feed-forward net cannot", "[unit][prediction]") {
+TEST_CASE("An LSTM learns a task that needs memory and a feed-forward net cannot", "[unit][prediction]") {
   constexpr int kSteps = 10, kBatch = 32, kIterations = 400, kHidden = 8;
   // A memoryless predictor sees x = 0 both before and after the impulse; its best answer is
   // the conditional mean, whose MSE is about 0.2 here. The LSTM can be exact.

@@ -60,7 +60,7 @@ TEST_CASE("Sampled family members run too", "[integration][sim]") {
   }
 }
 
-TEST_CASE("Same seed, bit-identical CSV; another seed, another CSV", "[integration][sim]") {
+TEST_CASE("Same seed gives a bit-identical CSV and another seed another CSV", "[integration][sim]") {
   const fs::path dir = fs::temp_directory_path();
   auto run = [&](std::uint64_t seed, const std::string& file) {
     IdmLaneController c;

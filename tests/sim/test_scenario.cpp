@@ -144,7 +144,7 @@ TEST_CASE("A missing file and malformed JSON are errors naming the file", "[unit
   std::filesystem::remove(path);
 }
 
-TEST_CASE("The randomised family: same seed, same scenario; values within the ranges", "[unit][sim]") {
+TEST_CASE("The randomised family: same seed, same scenario, values within the ranges", "[unit][sim]") {
   const Scenario base = BuiltinScenario("emergency-braking");
   const Scenario a = SampleScenario(base, 11), b = SampleScenario(base, 11), c = SampleScenario(base, 12);
   CHECK(ScenarioToJson(a) == ScenarioToJson(b));

@@ -160,7 +160,7 @@ TEST_CASE("Scripted events fire at their time", "[unit][sim]") {
   CHECK(w.event_log()[3].time_s == Approx(3.0));
 }
 
-TEST_CASE("A scripted lane change waits for a safe gap; a cut-in does not", "[unit][sim]") {
+TEST_CASE("A scripted lane change waits for a safe gap but a cut-in does not", "[unit][sim]") {
   const Highway h;
   AgentState a = Car(1, 2, 0.0, 25.0, h);
   a.driver.mobil_enabled = false;
