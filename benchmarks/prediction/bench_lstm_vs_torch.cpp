@@ -127,8 +127,9 @@ int main(int argc, char** argv) {
                         {"decoder_hidden", arch.decoder_hidden}, {"safelane_train_step_ms", train_ms},
                         {"safelane_infer8_ms", infer_ms}, {"safelane_predict_all_8_ms", predict8_ms},
                         {"provenance", nlohmann::json::object()}};
-  VisitFields(CurrentProvenance(nn::simd::InferenceKernelDescription()),
-              [&](const char* key, const std::string& value) { out["provenance"][key] = value; });
+  auto record = [&](const char* key, const std::string& value) { out["provenance"][key] = value; };
+  const Provenance provenance_now = CurrentProvenance(nn::simd::InferenceKernelDescription());
+  Provenance::VisitFields(record, provenance_now);
   // The comparison is against PyTorch on OpenBLAS. Debian selects libblas.so.3 through an
   // alternative that an administrator can pin to the reference BLAS (then PyTorch runs 5x
   // slower and the ratio flatters us); when OpenBLAS is installed, load it for PyTorch directly.

@@ -125,7 +125,9 @@ int main(int argc, char** argv) {
                           {"tracks", tracks}, {"windows", windows}, {"parse_s", parse_s},
                           {"parse_mb_per_s", mb / parse_s}, {"protocol_s", full_s}, {"protocol_mb_per_s", mb / full_s}};
     out["provenance"] = nlohmann::json::object();
-    VisitFields(CurrentProvenance(""), [&](const char* key, const std::string& value) { out["provenance"][key] = value; });
+    auto record = [&](const char* key, const std::string& value) { out["provenance"][key] = value; };
+  const Provenance provenance_now = CurrentProvenance("");
+  Provenance::VisitFields(record, provenance_now);
     WriteFileAtomically(json, [&](std::ostream& os) { os << out.dump() << '\n'; });
   }
   return 0;

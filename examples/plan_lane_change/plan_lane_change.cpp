@@ -120,7 +120,9 @@ int main(int argc, char** argv) {
     }
   });
   nlohmann::json provenance = nlohmann::json::object();  // the block every result file carries
-  VisitFields(CurrentProvenance(""), [&](const char* key, const std::string& value) { provenance[key] = value; });
+  auto record = [&](const char* key, const std::string& value) { provenance[key] = value; };
+  const Provenance provenance_now = CurrentProvenance("");
+  Provenance::VisitFields(record, provenance_now);
   const nlohmann::json summary = {
       {"example", "plan_lane_change"},
       {"scene", {{"ego_speed_mps", 25.0}, {"leader", "+60 m, 22 m/s, lane 2"}, {"target_lead", "+35 m, 26 m/s, lane 3"},

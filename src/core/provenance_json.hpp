@@ -9,7 +9,8 @@ namespace safelane {
 
 inline nlohmann::json ToJson(const Provenance& p) {
   nlohmann::json j = nlohmann::json::object();
-  VisitFields(p, [&j](const char* key, const std::string& value) { j[key] = value; });
+  auto write = [&j](const char* key, const std::string& value) { j[key] = value; };
+  Provenance::VisitFields(write, p);
   return j;
 }
 

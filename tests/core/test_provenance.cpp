@@ -12,7 +12,8 @@ using namespace safelane;
 TEST_CASE("provenance: the JSON block holds exactly the visited fields, in order, with this build's values", "[core][provenance]") {
   const Provenance p = CurrentProvenance("test kernel");
   std::vector<std::string> visited;
-  VisitFields(p, [&](const char* key, const std::string&) { visited.emplace_back(key); });
+  auto name = [&](const char* key, const std::string&) { visited.emplace_back(key); };
+  Provenance::VisitFields(name, p);
   const std::vector<std::string> expected = {"version", "commit", "build_type", "compiler", "ipopt", "sundials",
                                              "nlopt", "eigen", "prediction_kernel", "blas", "machine"};
   CHECK(visited == expected);

@@ -10,7 +10,7 @@ safelane_add_test(test_sim_integration LABEL integration
 # The configuration layer (docs/configuration.md): round trips and error messages, and an
 # end-to-end rerun from a result file's recorded configuration.
 safelane_add_test(test_config LABEL unit
-  SOURCES test_config.cpp
+  SOURCES test_config.cpp test_config_fields.cpp
   DEPS safelane::sim nlohmann_json::nlohmann_json)
 if(TARGET safelane_cli)
   add_test(NAME cli:config_roundtrip

@@ -31,6 +31,7 @@
 #include "safelane/dynamics/dynamic_bicycle.hpp"
 #include "safelane/dynamics/kinematic_bicycle.hpp"
 #include "safelane/safety/gipps.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -57,6 +58,22 @@ struct MpcWeights {
   double terminal_factor = 0.0;  ///< multiplies the state weights at k = N (0: no terminal cost)
   bool penalise_first_input_change = true;  ///< include the k = 0 terms (u_0 - u_prev)
   void Validate(const std::string& prefix = "weights") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("lateral_offset", s.lateral_offset);
+    v("heading", s.heading);
+    v("speed", s.speed);
+    v("speed_along_road", s.speed_along_road);
+    v("steering", s.steering);
+    v("accel", s.accel);
+    v("steering_change", s.steering_change);
+    v("accel_change", s.accel_change);
+    v("terminal_factor", s.terminal_factor);
+    v("penalise_first_input_change", s.penalise_first_input_change);
+  }
 };
 
 /// The keep-out constraints against predicted obstacles.
@@ -90,6 +107,26 @@ struct MpcSafetyOptions {
   double l1_penalty = 1.0e3;            ///< rho_1 per unit slack (exact penalty: larger than any multiplier)
   double quadratic_penalty = 1.0e3;     ///< rho_2 per unit slack squared
   void Validate(const std::string& prefix = "safety") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v.Enum("kind", s.kind,
+           FieldEnumNames<MpcSafetyOptions::Kind>{{"gipps", MpcSafetyOptions::Kind::kGipps},
+                                             {"ellipse", MpcSafetyOptions::Kind::kEllipse}});
+    v("gipps", s.gipps);
+    v("lateral_margin_m", s.lateral_margin_m);
+    v("lateral_exponent", s.lateral_exponent);
+    v("gipps_floor_smoothing_m", s.gipps_floor_smoothing_m);
+    v("keep_behind_when_beside_unreachable", s.keep_behind_when_beside_unreachable);
+    v("omit_unreachable_obstacles", s.omit_unreachable_obstacles);
+    v("ellipse_semi_axis_x_m", s.ellipse_semi_axis_x_m);
+    v("ellipse_semi_axis_y_m", s.ellipse_semi_axis_y_m);
+    v("soft", s.soft);
+    v("l1_penalty", s.l1_penalty);
+    v("quadratic_penalty", s.quadratic_penalty);
+  }
 };
 
 /// A wall-clock limit at or above this is no limit: IpoptSettings::max_wall_time_s's default.
@@ -153,6 +190,36 @@ struct IpoptSettings {
   bool DependsOnWallClock() const;
   /// Ipopt's own defaults for mumps_pivot_order, min_refinement_steps, constr_mult_init_max.
   void UseIpoptDefaults();
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("tol", s.tol);
+    v("acceptable_tol", s.acceptable_tol);
+    v("acceptable_iter", s.acceptable_iter);
+    v("acceptable_constr_viol_tol", s.acceptable_constr_viol_tol);
+    v("max_iter", s.max_iter);
+    v("max_wall_time_s", s.max_wall_time_s);
+    v("mu_strategy", s.mu_strategy);
+    v("mu_init", s.mu_init);
+    v("mumps_mem_percent", s.mumps_mem_percent);
+    v("mumps_pivot_order", s.mumps_pivot_order);
+    v("min_refinement_steps", s.min_refinement_steps);
+    v("constr_mult_init_max", s.constr_mult_init_max);
+    v("print_level", s.print_level);
+    v("warm_start_multipliers", s.warm_start_multipliers);
+    v("warm_start_bound_push", s.warm_start_bound_push);
+    v("warm_start_bound_frac", s.warm_start_bound_frac);
+    v("warm_start_mult_bound_push", s.warm_start_mult_bound_push);
+    v("warm_start_slack_bound_push", s.warm_start_slack_bound_push);
+    v("warm_start_slack_bound_frac", s.warm_start_slack_bound_frac);
+    v("warm_start_mu_init", s.warm_start_mu_init);
+    v("warm_start_max_iter", s.warm_start_max_iter);
+    v("string_options", s.string_options);
+    v("numeric_options", s.numeric_options);
+    v("integer_options", s.integer_options);
+  }
 };
 
 struct MpcSettings {
@@ -190,6 +257,29 @@ struct MpcSettings {
   /// The toolkit's default: dynamic bicycle limits of the BMW 320i, Gipps soft constraints,
   /// steering-rate and lateral-acceleration limits, road edges of `road_min_y_m`..`road_max_y_m`.
   static MpcSettings DynamicDefault(double road_min_y_m, double road_max_y_m);
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("horizon_steps", s.horizon_steps);
+    v("step_s", s.step_s);
+    v("rk4_substeps", s.rk4_substeps);
+    v("weights", s.weights);
+    v("max_steering_rad", s.max_steering_rad);
+    v("max_steering_rate_radps", s.max_steering_rate_radps);
+    v("min_accel_mps2", s.min_accel_mps2);
+    v("max_accel_mps2", s.max_accel_mps2);
+    v("min_y_m", s.min_y_m);
+    v("max_y_m", s.max_y_m);
+    v("min_speed_mps", s.min_speed_mps);
+    v("max_lateral_accel_mps2", s.max_lateral_accel_mps2);
+    v("ego_geometry", s.ego_geometry);
+    v("safety", s.safety);
+    v("ipopt", s.ipopt);
+    v("fallback_decel_mps2", s.fallback_decel_mps2);
+    v("max_shifted_plan_fallbacks", s.max_shifted_plan_fallbacks);
+  }
 };
 
 /// The dynamic bicycle as the MPC's prediction model: blended to the kinematic model from 3 to

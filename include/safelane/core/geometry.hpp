@@ -1,6 +1,7 @@
 #pragma once
 // Vehicle footprint: a rectangle centred on the vehicle's reference point.
 #include <string>
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -10,6 +11,14 @@ struct VehicleGeometry {
 
   /// Throws InvalidParameter naming `prefix + ".length_m"` etc. when not positive and finite.
   void Validate(const std::string& prefix = "geometry") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("length_m", s.length_m);
+    v("width_m", s.width_m);
+  }
 };
 
 }  // namespace safelane

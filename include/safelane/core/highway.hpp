@@ -2,6 +2,7 @@
 // A straight multi-lane highway. The x axis points along the road (Frenet s = x), the y axis
 // to the left (Frenet d = y - reference). Lanes are numbered 1..lane_count from the right.
 #include <string>
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -16,6 +17,16 @@ struct HighwayParameters {
   double first_lane_center_y_m = -3.75; ///< y of lane 1's centre: lane 2's centre is then y = 0
   double reference_y_m = 0.0;           ///< y of the Frenet reference line (d = y - reference_y_m)
   void Validate(const std::string& prefix = "highway") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("lane_count", s.lane_count);
+    v("lane_width_m", s.lane_width_m);
+    v("first_lane_center_y_m", s.first_lane_center_y_m);
+    v("reference_y_m", s.reference_y_m);
+  }
 };
 
 class Highway {

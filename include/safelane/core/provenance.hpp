@@ -6,6 +6,8 @@
 // mix commits).
 #include <string>
 
+#include "safelane/core/fields.hpp"
+
 namespace safelane {
 
 struct Provenance {
@@ -20,28 +22,28 @@ struct Provenance {
   std::string prediction_kernel;  ///< build of the float LSTM inference the process uses (nn.hpp); empty in a program without predictors
   std::string blas;               ///< BLAS library under MUMPS (LoadedBlasLibrary): MPC timings depend on it
   std::string machine;            ///< hostname, CPU model, core count (MachineDescription)
+
+  /// Every field by name, once (safelane/core/fields.hpp): the one list of the block's keys,
+  /// which its writers (src/core/provenance_json.hpp, the examples) use.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("version", s.version);
+    v("commit", s.commit);
+    v("build_type", s.build_type);
+    v("compiler", s.compiler);
+    v("ipopt", s.ipopt);
+    v("sundials", s.sundials);
+    v("nlopt", s.nlopt);
+    v("eigen", s.eigen);
+    v("prediction_kernel", s.prediction_kernel);
+    v("blas", s.blas);
+    v("machine", s.machine);
+  }
 };
 
 /// The provenance of this process. `prediction_kernel` is passed in because the choice of the
 /// LSTM inference build belongs to the prediction module, above core
 /// (nn::simd::InferenceKernelDescription()).
 Provenance CurrentProvenance(const std::string& prediction_kernel);
-
-/// Calls visit(key, value) for every field: the one list
-/// of the block's keys, which its writers (src/core/provenance_json.hpp, the examples) use.
-template <typename Visitor>
-void VisitFields(const Provenance& p, Visitor&& visit) {
-  visit("version", p.version);
-  visit("commit", p.commit);
-  visit("build_type", p.build_type);
-  visit("compiler", p.compiler);
-  visit("ipopt", p.ipopt);
-  visit("sundials", p.sundials);
-  visit("nlopt", p.nlopt);
-  visit("eigen", p.eigen);
-  visit("prediction_kernel", p.prediction_kernel);
-  visit("blas", p.blas);
-  visit("machine", p.machine);
-}
 
 }  // namespace safelane

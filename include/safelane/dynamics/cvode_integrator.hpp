@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -18,6 +19,18 @@ struct CvodeOptions {
   long max_steps = 100000;          ///< per Integrate() call
   double max_step_s = 0.0;          ///< 0 = no limit
   void Validate(const std::string& prefix = "cvode") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v.Enum("method", s.method,
+           FieldEnumNames<CvodeOptions::Method>{{"bdf", CvodeOptions::Method::kBdf}, {"adams", CvodeOptions::Method::kAdams}});
+    v("relative_tolerance", s.relative_tolerance);
+    v("absolute_tolerance", s.absolute_tolerance);
+    v("max_steps", s.max_steps);
+    v("max_step_s", s.max_step_s);
+  }
 };
 
 struct CvodeResult {

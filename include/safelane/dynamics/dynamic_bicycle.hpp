@@ -18,6 +18,7 @@
 #include "safelane/dynamics/scalar.hpp"
 #include "safelane/dynamics/tyre.hpp"
 #include "safelane/dynamics/vehicle_parameters.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -27,6 +28,17 @@ struct DynamicBicycleOptions {
   double blend_speed_high_mps = 3.0;         ///< purely dynamic above (project choice)
   double kinematic_relaxation_time_s = 0.1;  ///< v_y, r lag at low speed; RK4-stable for dt <= 0.27 s
   void Validate(const std::string& prefix = "dynamic_bicycle") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v.Enum("tyre_model", s.tyre_model,
+           FieldEnumNames<TyreModel>{{"linear", TyreModel::kLinear}, {"fiala", TyreModel::kFiala}, {"pacejka", TyreModel::kPacejka}});
+    v("blend_speed_low_mps", s.blend_speed_low_mps);
+    v("blend_speed_high_mps", s.blend_speed_high_mps);
+    v("kinematic_relaxation_time_s", s.kinematic_relaxation_time_s);
+  }
 };
 
 class DynamicBicycle {

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "safelane/core/geometry.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -16,6 +17,16 @@ struct TyreParameters {
   double E = -0.0074722; ///< curvature factor; CommonRoad vehicle 2: p_ey1
   double CorneringStiffnessPerLoad() const { return B * C * D; }  ///< [1/rad]
   void Validate(const std::string& prefix) const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("B", s.B);
+    v("C", s.C);
+    v("D", s.D);
+    v("E", s.E);
+  }
 };
 
 struct VehicleParameters {
@@ -49,6 +60,25 @@ struct VehicleParameters {
   /// A two-axle 18 t rigid lorry at the EU limits of Directive 96/53/EC (12.0 m x 2.55 m,
   /// 18 t); braking 5.0 m/s^2, the UN ECE R13 minimum for category N3 (see docs/models.md).
   static VehicleParameters RigidTruck();
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("name", s.name);
+    v("geometry", s.geometry);
+    v("mass_kg", s.mass_kg);
+    v("yaw_inertia_kgm2", s.yaw_inertia_kgm2);
+    v("cg_to_front_axle_m", s.cg_to_front_axle_m);
+    v("cg_to_rear_axle_m", s.cg_to_rear_axle_m);
+    v("cg_height_m", s.cg_height_m);
+    v("max_steering_rad", s.max_steering_rad);
+    v("max_steering_rate_radps", s.max_steering_rate_radps);
+    v("max_accel_mps2", s.max_accel_mps2);
+    v("max_decel_mps2", s.max_decel_mps2);
+    v("front_tyre", s.front_tyre);
+    v("rear_tyre", s.rear_tyre);
+  }
 };
 
 }  // namespace safelane

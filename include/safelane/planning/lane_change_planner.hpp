@@ -22,6 +22,7 @@
 #include "safelane/core/trajectory.hpp"
 #include "safelane/planning/lane_change_path.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -39,6 +40,16 @@ struct LaneChangeCostWeights {
   double time_1ps = 1.0;             ///< w_t on the time to complete [s]
   double distance_1pm = 0.0;         ///< w_x on the distance to complete [m]
   void Validate(const std::string& prefix = "weights") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("lateral_accel_s3pm2", s.lateral_accel_s3pm2);
+    v("lateral_jerk_s5pm2", s.lateral_jerk_s5pm2);
+    v("time_1ps", s.time_1ps);
+    v("distance_1pm", s.distance_1pm);
+  }
 };
 
 struct LaneChangePlannerParameters {
@@ -57,6 +68,28 @@ struct LaneChangePlannerParameters {
   int max_evaluations = 500;            ///< NLopt budget
   double verification_step_s = 0.05;   ///< dense check of the final plan (no buffer)
   void Validate(const std::string& prefix = "planner") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("weights", s.weights);
+    v("max_lateral_accel_mps2", s.max_lateral_accel_mps2);
+    v("min_duration_s", s.min_duration_s);
+    v("max_duration_s", s.max_duration_s);
+    v("max_start_delay_s", s.max_start_delay_s);
+    v("safety_buffer_m", s.safety_buffer_m);
+    v("constraint_samples", s.constraint_samples);
+    v("grid_durations", s.grid_durations);
+    v("grid_delays", s.grid_delays);
+    v("relevance_range_m", s.relevance_range_m);
+    v.Enum("algorithm", s.algorithm,
+           FieldEnumNames<LaneChangeAlgorithm>{{"slsqp", LaneChangeAlgorithm::kGradientSlsqp},
+                                          {"cobyla", LaneChangeAlgorithm::kDerivativeFreeCobyla}});
+    v("xtol_rel", s.xtol_rel);
+    v("max_evaluations", s.max_evaluations);
+    v("verification_step_s", s.verification_step_s);
+  }
 };
 
 struct LaneChangeRequest {

@@ -14,6 +14,7 @@
 #include "safelane/core/highway.hpp"
 #include "safelane/prediction/ngsim.hpp"
 #include "safelane/prediction/predictor.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -49,6 +50,24 @@ struct ProtocolOptions {
   HighwayParameters highway = NgsimUs101Highway();
   void Validate(const std::string& prefix = "protocol") const;
   double sample_period_s() const { return frame_period_s * frame_stride; }
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("frame_period_s", s.frame_period_s);
+    v("frame_stride", s.frame_stride);
+    v("history_steps", s.history_steps);
+    v("future_steps", s.future_steps);
+    v("min_lane_dwell_s", s.min_lane_dwell_s);
+    v("intention_horizon_s", s.intention_horizon_s);
+    v("heading_window_s", s.heading_window_s);
+    v("max_gap_rate_mps", s.max_gap_rate_mps);
+    v("train_fraction", s.train_fraction);
+    v("validation_fraction", s.validation_fraction);
+    v("split_seed", s.split_seed);
+    v("highway", s.highway);
+  }
 };
 
 /// A track at the protocol's rate, ready for windows.

@@ -10,6 +10,7 @@
 
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/networks.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -28,6 +29,21 @@ struct ArchitectureOptions {
   int decoder_hidden = 48;      ///< project choice (CS-LSTM: 128)
   int classifier_hidden = 32;   ///< project choice
   void Validate(const std::string& prefix = "architecture") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("features", s.features);
+    v("history_steps", s.history_steps);
+    v("future_steps", s.future_steps);
+    v("period_s", s.period_s);
+    v("nio_delays", s.nio_delays);
+    v("nio_hidden", s.nio_hidden);
+    v("encoder_hidden", s.encoder_hidden);
+    v("decoder_hidden", s.decoder_hidden);
+    v("classifier_hidden", s.classifier_hidden);
+  }
 };
 
 /// Input standardisation (x - mean) / std per feature, and the residual scale (metres per

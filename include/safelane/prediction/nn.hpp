@@ -21,6 +21,7 @@
 #include <string>
 #include <type_traits>
 #include <vector>
+#include "safelane/core/fields.hpp"
 
 namespace safelane::nn {
 
@@ -399,6 +400,16 @@ struct AdamOptions {
   double beta1 = 0.9;           ///< Kingma & Ba's default
   double beta2 = 0.999;         ///< Kingma & Ba's default
   double epsilon = 1e-8;        ///< Kingma & Ba's default
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("learning_rate", s.learning_rate);
+    v("beta1", s.beta1);
+    v("beta2", s.beta2);
+    v("epsilon", s.epsilon);
+  }
 };
 
 template <typename T>

@@ -9,6 +9,7 @@
 
 #include "safelane/prediction/dataset.hpp"
 #include "safelane/prediction/model.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -49,6 +50,28 @@ struct TrainOptions {
   std::string checkpoint_path;      ///< empty = no checkpoints
   bool resume = false;              ///< continue from checkpoint_path
   void Validate(const std::string& prefix = "train") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v.Enum("kind", s.kind,
+           FieldEnumNames<ModelKind>{{"lstm", ModelKind::kLstm}, {"nio", ModelKind::kNio}, {"intention", ModelKind::kIntention}});
+    v("architecture", s.architecture);
+    v("adam", s.adam);
+    v("batch_size", s.batch_size);
+    v("max_epochs", s.max_epochs);
+    v("patience", s.patience);
+    v("clip_norm", s.clip_norm);
+    v("learning_rate_decay", s.learning_rate_decay);
+    v("train_stride", s.train_stride);
+    v("class_weight_power", s.class_weight_power);
+    v("mirror_augmentation", s.mirror_augmentation);
+    v("seed", s.seed);
+    v("max_minutes", s.max_minutes);
+    v.Skip("checkpoint_path");  // command line only (train --checkpoint): where, not how, to train
+    v.Skip("resume");           // command line only (train --resume)
+  }
 };
 
 struct TrainProgress {

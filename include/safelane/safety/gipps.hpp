@@ -17,6 +17,7 @@
 #include <string>
 
 #include "safelane/dynamics/scalar.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -26,6 +27,16 @@ struct GippsParameters {
   double leader_max_decel_estimate_mps2 = 7.0;   ///< |b_hat_l|, the follower's estimate of the leader's
   double standstill_margin_m = 2.0;              ///< d_0 between bumpers at standstill (2-5 m)
   void Validate(const std::string& prefix = "gipps") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("reaction_time_s", s.reaction_time_s);
+    v("follower_max_decel_mps2", s.follower_max_decel_mps2);
+    v("leader_max_decel_estimate_mps2", s.leader_max_decel_estimate_mps2);
+    v("standstill_margin_m", s.standstill_margin_m);
+  }
 };
 
 /// Parameters of Gipps' free-flow (acceleration) branch. Defaults: the means of Gipps' (1981)

@@ -20,6 +20,7 @@
 #include "safelane/core/geometry.hpp"
 #include "safelane/core/trajectory.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -30,6 +31,17 @@ struct RaiParameters {
   double field_kappa_s = 1.0;      ///< kappa: growth of sigma_s with closing speed (METHODS.md sec. 2)
   double field_sigma_d_m = 0.0;    ///< sigma_d; <= 0 means (W_i + W_e)/2 (METHODS.md sec. 2 default)
   void Validate(const std::string& prefix = "rai") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("lateral_margin_m", s.lateral_margin_m);
+    v("field_amplitude", s.field_amplitude);
+    v("field_sigma_s0_m", s.field_sigma_s0_m);
+    v("field_kappa_s", s.field_kappa_s);
+    v("field_sigma_d_m", s.field_sigma_d_m);
+  }
 };
 
 /// RAI_gap of the ego against one obstacle at one instant (0 when they do not overlap laterally).

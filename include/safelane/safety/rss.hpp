@@ -8,6 +8,7 @@
 #include <string>
 
 #include "safelane/dynamics/scalar.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -19,6 +20,17 @@ struct RssParameters {
   double leader_max_brake_mps2 = 8.0;           ///< b_max, the hardest the leader may brake
   double standstill_margin_m = 0.0;             ///< d_0 added between bumpers (RSS itself has none)
   void Validate(const std::string& prefix = "rss") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("response_time_s", s.response_time_s);
+    v("max_accel_during_response_mps2", s.max_accel_during_response_mps2);
+    v("follower_min_brake_mps2", s.follower_min_brake_mps2);
+    v("leader_max_brake_mps2", s.leader_max_brake_mps2);
+    v("standstill_margin_m", s.standstill_margin_m);
+  }
 };
 
 /// Centre-to-centre RSS distance without the [.]_+ clamp (smooth in both speeds).

@@ -13,6 +13,7 @@
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
 #include "safelane/sim/scenario.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -27,6 +28,16 @@ struct ComparisonOptions {
   EpisodeOptions episode;
   double lane_centre_tolerance_m = 0.3;  ///< lane change complete when within this of the target centre
   void Validate(const std::string& prefix = "comparison") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("models", s.models);
+    v("controller", s.controller);
+    v("episode", s.episode);
+    v("lane_centre_tolerance_m", s.lane_centre_tolerance_m);
+  }
 };
 
 /// One row per control step: the ego and the metrics at that instant.

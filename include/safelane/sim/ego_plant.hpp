@@ -10,6 +10,7 @@
 #include "safelane/core/state.hpp"
 #include "safelane/dynamics/cvode_integrator.hpp"
 #include "safelane/dynamics/dynamic_bicycle.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -18,6 +19,15 @@ struct EgoPlantOptions {
   DynamicBicycleOptions model;         ///< tyre model and low-speed blending
   CvodeOptions cvode;                  ///< BDF, rtol 1e-8, atol 1e-9 (dynamics defaults)
   void Validate(const std::string& prefix = "plant") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("period_s", s.period_s);
+    v("model", s.model);
+    v("cvode", s.cvode);
+  }
 };
 
 struct PlantStepResult {

@@ -17,6 +17,7 @@
 #include "safelane/sim/ego_plant.hpp"
 #include "safelane/sim/observer.hpp"
 #include "safelane/sim/scenario.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -48,6 +49,18 @@ struct EpisodeOptions {
   bool record = true;
   /// Called after every step (metrics such as RAI hook in here).
   std::function<void(const EpisodeStepInfo&)> on_step;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("observer", s.observer);
+    v("plant", s.plant);
+    v("stop_on_collision", s.stop_on_collision);
+    v("stop_on_leaving_road", s.stop_on_leaving_road);
+    v.Skip("record");     // the caller's choice to keep the time series, not a setting of the experiment
+    v.Skip("on_step");    // a hook for code (metrics), not a value
+  }
 };
 
 struct EpisodeResult {

@@ -28,6 +28,7 @@
 #include "safelane/planning/lane_change_planner.hpp"
 #include "safelane/prediction/predictor.hpp"
 #include "safelane/sim/controller.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -97,6 +98,26 @@ struct MpcControllerOptions {
   /// (0: the safe distance itself, which the MPC's constraint keeps anyway; project choice).
   double follow_time_margin_s = 0.0;
   void Validate(const std::string& prefix = "mpc_controller") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("mpc", s.mpc);
+    v("mpc_model", s.mpc_model);
+    v("planner", s.planner);
+    v("replan_period_s", s.replan_period_s);
+    v("obstacle_range_m", s.obstacle_range_m);
+    v("abort_safe_distance_fraction", s.abort_safe_distance_fraction);
+    v("abort_check_step_s", s.abort_check_step_s);
+    v("commit_after_crossing", s.commit_after_crossing);
+    v("max_plausible_speed_mps", s.max_plausible_speed_mps);
+    v("confine_to_lanes", s.confine_to_lanes);
+    v("lane_overhang_m", s.lane_overhang_m);
+    v("follow_leader", s.follow_leader);
+    v("follow_gap_closing_time_s", s.follow_gap_closing_time_s);
+    v("follow_time_margin_s", s.follow_time_margin_s);
+  }
 };
 
 /// The speed to ask of the MPC behind the vehicles ahead (MpcControllerOptions::follow_leader):

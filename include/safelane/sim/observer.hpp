@@ -11,6 +11,7 @@
 #include "safelane/prediction/predictor.hpp"
 #include "safelane/sim/random.hpp"
 #include "safelane/sim/traffic_world.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
@@ -32,6 +33,19 @@ struct ObserverOptions {
   /// later start with a short history.
   bool backfill_at_start = true;
   void Validate(const std::string& prefix = "observer") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("sample_period_s", s.sample_period_s);
+    v("history_length", s.history_length);
+    v("range_m", s.range_m);
+    v("position_noise_m", s.position_noise_m);
+    v("speed_noise_mps", s.speed_noise_mps);
+    v("noise_seed", s.noise_seed);
+    v("backfill_at_start", s.backfill_at_start);
+  }
 };
 
 class Observer {
