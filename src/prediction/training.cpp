@@ -200,6 +200,272 @@ void JsonToMatrices(const json& a, std::vector<nn::Matrix<float>>& out, const nn
   }
 }
 
+// The windows of the two splits, and the training windows as tensors (with their mirror images
+// when asked).
+struct TrainingWindows {
+  std::vector<int> train_ids, validation_ids;
+  WindowTensors train, validation;
+};
+
+TrainingWindows SelectTrainingWindows(const Dataset& data, const TrainOptions& o, bool intention) {
+  const ArchitectureOptions& arch = o.architecture;
+  TrainingWindows w;
+  w.train_ids = data.Select(static_cast<int>(Split::kTrain), true, intention);
+  w.validation_ids = data.Select(static_cast<int>(Split::kValidation), true, intention);
+  if (o.train_stride > 1) {
+    std::vector<int> sub;
+    for (std::size_t i = 0; i < w.train_ids.size(); i += o.train_stride) sub.push_back(w.train_ids[i]);
+    w.train_ids.swap(sub);
+  }
+  if (w.train_ids.empty() || w.validation_ids.empty()) throw InputError(data.source, 0, "no training or no validation windows");
+  w.train = MakeWindowTensors(data, w.train_ids, arch.history_steps, arch.future_steps);
+  if (o.mirror_augmentation) AppendMirrorImages(w.train, arch.features);
+  w.validation = MakeWindowTensors(data, w.validation_ids, arch.history_steps, arch.future_steps);
+  return w;
+}
+
+// The classifier's class weights (N / (3 N_c))^power; ones for the other models.
+std::vector<double> ClassWeights(const std::vector<int>& labels, bool intention, double power) {
+  std::vector<double> weights = {1.0, 1.0, 1.0};
+  if (!intention) return weights;
+  std::array<double, 3> count{0, 0, 0};
+  for (int l : labels) count[l] += 1;
+  for (int c = 0; c < 3; ++c) weights[c] = std::pow(static_cast<double>(labels.size()) / (3.0 * std::max(1.0, count[c])), power);
+  return weights;
+}
+
+// What a checkpoint holds beyond the parameters: where training stopped and, for that stage,
+// the optimiser and early-stopping state.
+struct StageState {
+  double learning_rate = 0.0;
+  std::vector<nn::Matrix<float>> best;
+  double best_score = std::numeric_limits<double>::infinity();
+  int best_epoch = 0;
+  int bad_epochs = 0;
+};
+
+// Runs the stages of TrainModel: the intention model first trains its classifier (early
+// stopping on the validation cross-entropy), then its conditioned trajectory network with the
+// classifier fixed (early stopping on the validation RMSE); the other models have one stage.
+// Every epoch is checkpointed (optional), so --resume continues bit-identically.
+class Trainer {
+ public:
+  Trainer(const TrainOptions& o, PredictionModel& model, const TrainingWindows& windows, const ProgressCallback& progress,
+          std::chrono::steady_clock::time_point start)
+      : o_(o), model_(model), windows_(windows), progress_(progress), intention_(o.kind == ModelKind::kIntention),
+        params_(model.networks.Parameters()),
+        class_weights_(ClassWeights(windows.train.labels, intention_, o.class_weight_power)),
+        n_train_(static_cast<long>(windows.train.history.cols())),  // windows, twice with the mirror images
+        batches_((n_train_ + o.batch_size - 1) / o.batch_size), order_(n_train_), rng_(o.seed ^ 0x5AFE1A9Eull),
+        start_(start) {}
+
+  void Run() {
+    if (o_.resume) LoadCheckpoint();
+    for (; stage_ < stages() && !out_of_time_; ++stage_, first_epoch_ = 1) RunStage();
+  }
+
+  const std::vector<double>& class_weights() const { return class_weights_; }
+  int epochs_run() const { return epochs_run_; }
+  int best_epoch() const { return best_epoch_; }
+  bool stopped_early() const { return stopped_early_; }
+  const json& history() const { return history_; }
+  double elapsed_s() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+ private:
+  int stages() const { return intention_ ? 2 : 1; }
+  nn::ParameterList<float> StageParameters() const {
+    if (!intention_) return params_;
+    return stage_ == 0 ? model_.networks.classifier->Parameters() : model_.networks.trajectory->Parameters();
+  }
+  // Batches still to run after this one, over all stages and epochs (for the time estimate).
+  long BatchesLeft(int epoch, long batch) const {
+    return (stages() - stage_ - 1) * o_.max_epochs * batches_ + (o_.max_epochs - epoch) * batches_ + (batches_ - batch - 1);
+  }
+
+  void LoadCheckpoint() {
+    std::ifstream in(o_.checkpoint_path);
+    if (!in) throw InputError(o_.checkpoint_path, 0, "cannot open checkpoint for --resume");
+    try {
+      resume_state_ = json::parse(in);
+      if (resume_state_.value("format", "") != "safelane-training-checkpoint" || resume_state_.at("kind") != ToString(o_.kind))
+        throw InputError(o_.checkpoint_path, 0, "not a checkpoint of a '" + ToString(o_.kind) + "' model");
+      std::vector<nn::Matrix<float>> cur;
+      JsonToMatrices(resume_state_.at("current"), cur, params_, o_.checkpoint_path);
+      for (std::size_t k = 0; k < params_.size(); ++k) params_[k]->value = cur[k];
+      stage_ = resume_state_.at("stage");
+      first_epoch_ = resume_state_.at("epoch").get<int>() + 1;
+      rng_ = resume_state_.at("rng").get<std::uint64_t>();
+      history_ = resume_state_.at("history");
+    } catch (const json::exception& e) {
+      throw InputError(o_.checkpoint_path, 0, std::string("corrupt checkpoint: ") + e.what());
+    }
+  }
+
+  // The optimiser and early-stopping state of the checkpoint's stage, when resuming inside it.
+  void ResumeStage(const nn::ParameterList<float>& sp, nn::Adam<float>& adam, StageState& st) {
+    try {
+      JsonToMatrices(resume_state_.at("best"), st.best, sp, o_.checkpoint_path);
+      JsonToMatrices(resume_state_.at("adam_m"), adam.first_moments(), sp, o_.checkpoint_path);
+      JsonToMatrices(resume_state_.at("adam_v"), adam.second_moments(), sp, o_.checkpoint_path);
+      adam.set_steps(resume_state_.at("adam_steps"));
+      st.learning_rate = resume_state_.at("learning_rate");
+      st.best_score = resume_state_.at("best_score");
+      st.best_epoch = resume_state_.at("best_epoch");
+      st.bad_epochs = resume_state_.at("bad_epochs");
+    } catch (const json::exception& e) {
+      throw InputError(o_.checkpoint_path, 0, std::string("corrupt checkpoint: ") + e.what());
+    }
+    resume_state_ = json();
+  }
+
+  void RunStage() {
+    const nn::ParameterList<float> sp = StageParameters();
+    nn::Adam<float> adam(sp, o_.adam);
+    StageState st;
+    st.learning_rate = o_.adam.learning_rate;
+    st.best.resize(sp.size());
+    for (std::size_t k = 0; k < sp.size(); ++k) st.best[k] = sp[k]->value;
+    if (!resume_state_.is_null() && first_epoch_ > 1) ResumeStage(sp, adam, st);
+    best_epoch_ = st.best_epoch;
+    for (int epoch = first_epoch_; epoch <= o_.max_epochs; ++epoch) {
+      if (st.bad_epochs >= o_.patience) {
+        stopped_early_ = true;
+        break;
+      }
+      RunEpoch(epoch, sp, adam, st);
+      if (o_.max_minutes > 0 && elapsed_s() > 60.0 * o_.max_minutes) {
+        out_of_time_ = true;
+        break;
+      }
+    }
+    if (st.bad_epochs >= o_.patience) stopped_early_ = true;
+    for (std::size_t k = 0; k < sp.size(); ++k) sp[k]->value = st.best[k];
+  }
+
+  // One optimiser step on the mini-batch of training windows `cols`; returns its loss.
+  double TrainBatch(const std::vector<int>& cols, const nn::ParameterList<float>& sp, nn::Adam<float>& adam) {
+    Batch<float> batch = MakeBatch(windows_.train, cols, model_.normalisation, o_.architecture.features);
+    batch.class_weights = class_weights_;
+    nn::ZeroGradients(params_);
+    double loss = 0.0;
+    ModelNetworks<float>& nets = model_.networks;
+    if (nets.nio) loss = nets.nio->LossAndGradient(batch);
+    if (intention_ && stage_ == 0) loss = nets.classifier->LossAndGradient(batch);
+    if (nets.trajectory && (!intention_ || stage_ == 1)) {
+      if (intention_) batch.condition = OneHot(batch.labels);  // teacher forcing: the decoder learns from the true manoeuvre
+      loss = nets.trajectory->LossAndGradient(batch);
+    }
+    nn::ClipGradientNorm(sp, o_.clip_norm);
+    adam.Step();
+    return loss;
+  }
+
+  void RunEpoch(int epoch, const nn::ParameterList<float>& sp, nn::Adam<float>& adam, StageState& st) {
+    adam.set_learning_rate(st.learning_rate);
+    for (long i = 0; i < n_train_; ++i) order_[i] = static_cast<int>(i);
+    for (long i = n_train_; i > 1; --i) std::swap(order_[i - 1], order_[NextRandom(rng_) % static_cast<std::uint64_t>(i)]);
+    double loss_sum = 0.0;
+    TrainProgress pr;
+    pr.epoch = epoch;
+    pr.max_epochs = o_.max_epochs;
+    pr.batches = batches_;
+    for (long b = 0; b < batches_; ++b) {
+      const std::vector<int> cols(order_.begin() + b * o_.batch_size,
+                                  order_.begin() + std::min(n_train_, (b + 1) * o_.batch_size));
+      loss_sum += TrainBatch(cols, sp, adam);
+      ++batches_done_here_;
+      if (progress_ && (b % 20 == 0 || b + 1 == batches_)) {
+        pr.batch = b + 1;
+        pr.train_loss = loss_sum / (b + 1);
+        pr.elapsed_s = elapsed_s();
+        pr.remaining_s = pr.elapsed_s / batches_done_here_ * BatchesLeft(epoch, b);
+        progress_(pr);
+      }
+    }
+    const Validation v = Validate(model_.networks, windows_.validation, model_.normalisation, o_.architecture.features,
+                                  o_.architecture.future_steps, 256);
+    const double score = intention_ && stage_ == 0 ? v.ce : v.rmse_m;
+    pr.epoch_done = true;
+    pr.batch = batches_;
+    pr.train_loss = loss_sum / batches_;
+    pr.val_rmse_m = v.rmse_m;
+    pr.val_rmse_5s_m = v.rmse_5s_m;
+    pr.val_cross_entropy = v.ce;
+    pr.val_accuracy = v.accuracy;
+    pr.score = score;
+    pr.improved = score < st.best_score;
+    if (pr.improved) {
+      st.best_score = score;
+      st.best_epoch = epoch;
+      st.bad_epochs = 0;
+      for (std::size_t k = 0; k < sp.size(); ++k) st.best[k] = sp[k]->value;
+    } else {
+      ++st.bad_epochs;
+    }
+    best_epoch_ = st.best_epoch;
+    st.learning_rate *= o_.learning_rate_decay;
+    ++epochs_run_;
+    history_.push_back({{"stage", intention_ ? (stage_ == 0 ? "classifier" : "trajectory") : "trajectory"}, {"epoch", epoch},
+                        {"train_loss", pr.train_loss}, {"val_rmse_m", v.rmse_m}, {"val_rmse_5s_m", v.rmse_5s_m},
+                        {"val_cross_entropy", v.ce}, {"val_accuracy", v.accuracy}, {"score", score}, {"elapsed_s", elapsed_s()}});
+    pr.elapsed_s = elapsed_s();
+    pr.remaining_s = pr.elapsed_s / std::max(1L, batches_done_here_) *
+                     ((stages() - stage_ - 1) * o_.max_epochs + (o_.max_epochs - epoch)) * batches_;
+    if (progress_) progress_(pr);
+    if (!o_.checkpoint_path.empty()) WriteCheckpoint(epoch, sp, adam, st);
+  }
+
+  void WriteCheckpoint(int epoch, const nn::ParameterList<float>& sp, nn::Adam<float>& adam, const StageState& st) const {
+    const json c = {{"format", "safelane-training-checkpoint"}, {"kind", ToString(o_.kind)}, {"stage", stage_}, {"epoch", epoch},
+                    {"current", ParamsToJson(params_, 0, nullptr)}, {"best", ParamsToJson(sp, 1, &st.best)},
+                    {"adam_m", ParamsToJson(sp, 1, &adam.first_moments())},
+                    {"adam_v", ParamsToJson(sp, 1, &adam.second_moments())}, {"adam_steps", adam.steps()},
+                    {"learning_rate", st.learning_rate}, {"best_score", st.best_score}, {"best_epoch", st.best_epoch},
+                    {"bad_epochs", st.bad_epochs}, {"rng", rng_}, {"history", history_}};
+    WriteFileAtomically(o_.checkpoint_path, [&](std::ostream& os) { os << c.dump() << '\n'; });
+  }
+
+  const TrainOptions& o_;
+  PredictionModel& model_;
+  const TrainingWindows& windows_;
+  const ProgressCallback& progress_;
+  const bool intention_;
+  nn::ParameterList<float> params_;
+  const std::vector<double> class_weights_;
+  const long n_train_;
+  const long batches_;
+  std::vector<int> order_;
+  std::uint64_t rng_;
+  const std::chrono::steady_clock::time_point start_;
+  int stage_ = 0, first_epoch_ = 1;
+  json history_ = json::array();
+  json resume_state_;
+  long batches_done_here_ = 0;
+  bool out_of_time_ = false;
+  bool stopped_early_ = false;
+  int epochs_run_ = 0, best_epoch_ = 0;
+};
+
+// The training record stored in the model file (content.training).
+json TrainingRecord(const Dataset& data, const TrainOptions& o, const TrainingWindows& w, const Trainer& t) {
+  const bool intention = o.kind == ModelKind::kIntention;
+  return {
+      {"data", {{"source", data.source}, {"tracks", data.tracks.size()}, {"train_windows", w.train_ids.size()},
+                {"validation_windows", w.validation_ids.size()}, {"split", "by vehicle id 70/10/20, seed " + std::to_string(data.options.split_seed)}}},
+      {"settings", {{"batch_size", o.batch_size}, {"max_epochs", o.max_epochs}, {"patience", o.patience},
+                    {"learning_rate", o.adam.learning_rate}, {"learning_rate_decay", o.learning_rate_decay},
+                    {"clip_norm", o.clip_norm}, {"train_stride", o.train_stride}, {"class_weights", t.class_weights()},
+                    {"mirror_augmentation", o.mirror_augmentation},
+                    {"optimizer", "adam"}, {"loss", intention ? "mse(residual) + weighted cross-entropy" : "mse(residual)"}}},
+      {"seed", o.seed},
+      {"epochs_run", t.epochs_run()},
+      {"best_epoch", t.best_epoch()},
+      {"stopped_early", t.stopped_early()},
+      {"history", t.history()},
+      {"wall_time_s", t.elapsed_s()},
+      {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
+}
+
 }  // namespace
 
 PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const ProgressCallback& progress) {
@@ -207,205 +473,25 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
   KeepHeapMemory();
   const auto start = std::chrono::steady_clock::now();
   const ArchitectureOptions& arch = o.architecture;
-  const int F = arch.features, H = arch.history_steps, N = arch.future_steps;
-  if (H != data.options.history_steps || N != data.options.future_steps ||
+  if (arch.history_steps != data.options.history_steps || arch.future_steps != data.options.future_steps ||
       std::abs(arch.period_s - data.options.sample_period_s()) > 1e-9)
     throw InvalidParameter("train.architecture", "history/future steps and period must match the data protocol");
   const bool intention = o.kind == ModelKind::kIntention;
-  std::vector<int> train_w = data.Select(static_cast<int>(Split::kTrain), true, intention);
-  const std::vector<int> val_w = data.Select(static_cast<int>(Split::kValidation), true, intention);
-  if (o.train_stride > 1) {
-    std::vector<int> sub;
-    for (std::size_t i = 0; i < train_w.size(); i += o.train_stride) sub.push_back(train_w[i]);
-    train_w.swap(sub);
-  }
-  if (train_w.empty() || val_w.empty()) throw InputError(data.source, 0, "no training or no validation windows");
-  WindowTensors train = MakeWindowTensors(data, train_w, H, N);
-  if (o.mirror_augmentation) AppendMirrorImages(train, F);
-  const WindowTensors val = MakeWindowTensors(data, val_w, H, N);
+  const TrainingWindows windows = SelectTrainingWindows(data, o, intention);
 
   PredictionModel model(o.kind, arch);
   model.protocol = data.options;
-  model.normalisation = ComputeNormalisation(train, F);
+  model.normalisation = ComputeNormalisation(windows.train, arch.features);
   std::mt19937_64 init_rng(o.seed);
   if (model.networks.nio) model.networks.nio->Initialize(init_rng);
   if (model.networks.classifier) model.networks.classifier->Initialize(init_rng);
   if (model.networks.trajectory) model.networks.trajectory->Initialize(init_rng);
-  nn::ParameterList<float> params = model.networks.Parameters();
 
-  std::vector<double> class_weights = {1.0, 1.0, 1.0};
-  if (intention) {
-    std::array<double, 3> count{0, 0, 0};
-    for (int l : train.labels) count[l] += 1;
-    for (int c = 0; c < 3; ++c)
-      class_weights[c] = std::pow(static_cast<double>(train.labels.size()) / (3.0 * std::max(1.0, count[c])), o.class_weight_power);
-  }
+  Trainer trainer(o, model, windows, progress, start);
+  trainer.Run();
 
-  // Stages: the intention model first trains its classifier (early stopping on the validation
-  // cross-entropy), then its conditioned trajectory network with the classifier fixed (early
-  // stopping on the validation RMSE); the other models have one stage.
-  const int n_stages = intention ? 2 : 1;
-  auto stage_params = [&](int stage) {
-    if (!intention) return params;
-    return stage == 0 ? model.networks.classifier->Parameters() : model.networks.trajectory->Parameters();
-  };
-  int stage = 0, first_epoch = 1;
-  std::uint64_t rng = o.seed ^ 0x5AFE1A9Eull;
-  json history = json::array();
-  json resume_state;
-  if (o.resume) {
-    std::ifstream in(o.checkpoint_path);
-    if (!in) throw InputError(o.checkpoint_path, 0, "cannot open checkpoint for --resume");
-    try {
-      resume_state = json::parse(in);
-      if (resume_state.value("format", "") != "safelane-training-checkpoint" || resume_state.at("kind") != ToString(o.kind))
-        throw InputError(o.checkpoint_path, 0, "not a checkpoint of a '" + ToString(o.kind) + "' model");
-      std::vector<nn::Matrix<float>> cur;
-      JsonToMatrices(resume_state.at("current"), cur, params, o.checkpoint_path);
-      for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = cur[k];
-      stage = resume_state.at("stage");
-      first_epoch = resume_state.at("epoch").get<int>() + 1;
-      rng = resume_state.at("rng").get<std::uint64_t>();
-      history = resume_state.at("history");
-    } catch (const json::exception& e) {
-      throw InputError(o.checkpoint_path, 0, std::string("corrupt checkpoint: ") + e.what());
-    }
-  }
-
-  const long n_train = static_cast<long>(train.history.cols());  // windows, twice with the mirror images
-  const long batches = (n_train + o.batch_size - 1) / o.batch_size;
-  std::vector<int> order(n_train);
-  bool stopped_early = false;
-  int epochs_run = 0, best_epoch = 0;
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
-  long batches_done_here = 0;
-  bool out_of_time = false;
-  for (; stage < n_stages && !out_of_time; ++stage, first_epoch = 1) {
-    nn::ParameterList<float> sp = stage_params(stage);
-    nn::Adam<float> adam(sp, o.adam);
-    double lr = o.adam.learning_rate;
-    std::vector<nn::Matrix<float>> best(sp.size());
-    for (std::size_t k = 0; k < sp.size(); ++k) best[k] = sp[k]->value;
-    double best_score = std::numeric_limits<double>::infinity();
-    int bad_epochs = 0;
-    best_epoch = 0;
-    if (!resume_state.is_null() && first_epoch > 1) {
-      try {
-        JsonToMatrices(resume_state.at("best"), best, sp, o.checkpoint_path);
-        JsonToMatrices(resume_state.at("adam_m"), adam.first_moments(), sp, o.checkpoint_path);
-        JsonToMatrices(resume_state.at("adam_v"), adam.second_moments(), sp, o.checkpoint_path);
-        adam.set_steps(resume_state.at("adam_steps"));
-        lr = resume_state.at("learning_rate");
-        best_score = resume_state.at("best_score");
-        best_epoch = resume_state.at("best_epoch");
-        bad_epochs = resume_state.at("bad_epochs");
-      } catch (const json::exception& e) {
-        throw InputError(o.checkpoint_path, 0, std::string("corrupt checkpoint: ") + e.what());
-      }
-      resume_state = json();
-    }
-    int epoch = first_epoch;
-    for (; epoch <= o.max_epochs; ++epoch) {
-      if (bad_epochs >= o.patience) {
-        stopped_early = true;
-        break;
-      }
-      adam.set_learning_rate(lr);
-      for (long i = 0; i < n_train; ++i) order[i] = static_cast<int>(i);
-      for (long i = n_train; i > 1; --i) std::swap(order[i - 1], order[NextRandom(rng) % static_cast<std::uint64_t>(i)]);
-      double loss_sum = 0.0;
-      TrainProgress pr;
-      pr.epoch = epoch;
-      pr.max_epochs = o.max_epochs;
-      pr.batches = batches;
-      for (long b = 0; b < batches; ++b) {
-        std::vector<int> cols(order.begin() + b * o.batch_size, order.begin() + std::min(n_train, (b + 1) * o.batch_size));
-        Batch<float> batch = MakeBatch(train, cols, model.normalisation, F);
-        batch.class_weights = class_weights;
-        nn::ZeroGradients(params);
-        double loss = 0.0;
-        if (model.networks.nio) loss = model.networks.nio->LossAndGradient(batch);
-        if (intention && stage == 0) loss = model.networks.classifier->LossAndGradient(batch);
-        if (model.networks.trajectory && (!intention || stage == 1)) {
-          if (intention) batch.condition = OneHot(batch.labels);  // teacher forcing: the decoder learns from the true manoeuvre
-          loss = model.networks.trajectory->LossAndGradient(batch);
-        }
-        nn::ClipGradientNorm(sp, o.clip_norm);
-        adam.Step();
-        loss_sum += loss;
-        ++batches_done_here;
-        if (progress && (b % 20 == 0 || b + 1 == batches)) {
-          pr.batch = b + 1;
-          pr.train_loss = loss_sum / (b + 1);
-          pr.elapsed_s = elapsed();
-          const long left = (n_stages - stage - 1) * o.max_epochs * batches + (o.max_epochs - epoch) * batches + (batches - b - 1);
-          pr.remaining_s = pr.elapsed_s / batches_done_here * left;
-          progress(pr);
-        }
-      }
-      const Validation v = Validate(model.networks, val, model.normalisation, F, N, 256);
-      const double score = intention && stage == 0 ? v.ce : v.rmse_m;
-      pr.epoch_done = true;
-      pr.batch = batches;
-      pr.train_loss = loss_sum / batches;
-      pr.val_rmse_m = v.rmse_m;
-      pr.val_rmse_5s_m = v.rmse_5s_m;
-      pr.val_cross_entropy = v.ce;
-      pr.val_accuracy = v.accuracy;
-      pr.score = score;
-      pr.improved = score < best_score;
-      if (pr.improved) {
-        best_score = score;
-        best_epoch = epoch;
-        bad_epochs = 0;
-        for (std::size_t k = 0; k < sp.size(); ++k) best[k] = sp[k]->value;
-      } else {
-        ++bad_epochs;
-      }
-      lr *= o.learning_rate_decay;
-      ++epochs_run;
-      history.push_back({{"stage", intention ? (stage == 0 ? "classifier" : "trajectory") : "trajectory"}, {"epoch", epoch},
-                         {"train_loss", pr.train_loss}, {"val_rmse_m", v.rmse_m}, {"val_rmse_5s_m", v.rmse_5s_m},
-                         {"val_cross_entropy", v.ce}, {"val_accuracy", v.accuracy}, {"score", score}, {"elapsed_s", elapsed()}});
-      pr.elapsed_s = elapsed();
-      pr.remaining_s = pr.elapsed_s / std::max(1L, batches_done_here) *
-                       ((n_stages - stage - 1) * o.max_epochs + (o.max_epochs - epoch)) * batches;
-      if (progress) progress(pr);
-      if (!o.checkpoint_path.empty()) {
-        json c = {{"format", "safelane-training-checkpoint"}, {"kind", ToString(o.kind)}, {"stage", stage}, {"epoch", epoch},
-                  {"current", ParamsToJson(params, 0, nullptr)}, {"best", ParamsToJson(sp, 1, &best)},
-                  {"adam_m", ParamsToJson(sp, 1, &adam.first_moments())},
-                  {"adam_v", ParamsToJson(sp, 1, &adam.second_moments())}, {"adam_steps", adam.steps()},
-                  {"learning_rate", lr}, {"best_score", best_score}, {"best_epoch", best_epoch}, {"bad_epochs", bad_epochs},
-                  {"rng", rng}, {"history", history}};
-        WriteFileAtomically(o.checkpoint_path, [&](std::ostream& os) { os << c.dump() << '\n'; });
-      }
-      if (o.max_minutes > 0 && elapsed() > 60.0 * o.max_minutes) {
-        out_of_time = true;
-        break;
-      }
-    }
-    if (bad_epochs >= o.patience) stopped_early = true;
-    for (std::size_t k = 0; k < sp.size(); ++k) sp[k]->value = best[k];
-  }
-  const Validation v = Validate(model.networks, val, model.normalisation, F, N, 256);
-
-  json training = {
-      {"data", {{"source", data.source}, {"tracks", data.tracks.size()}, {"train_windows", train_w.size()},
-                {"validation_windows", val_w.size()}, {"split", "by vehicle id 70/10/20, seed " + std::to_string(data.options.split_seed)}}},
-      {"settings", {{"batch_size", o.batch_size}, {"max_epochs", o.max_epochs}, {"patience", o.patience},
-                    {"learning_rate", o.adam.learning_rate}, {"learning_rate_decay", o.learning_rate_decay},
-                    {"clip_norm", o.clip_norm}, {"train_stride", o.train_stride}, {"class_weights", class_weights},
-                    {"mirror_augmentation", o.mirror_augmentation},
-                    {"optimizer", "adam"}, {"loss", intention ? "mse(residual) + weighted cross-entropy" : "mse(residual)"}}},
-      {"seed", o.seed},
-      {"epochs_run", epochs_run},
-      {"best_epoch", best_epoch},
-      {"stopped_early", stopped_early},
-      {"history", history},
-      {"wall_time_s", elapsed()},
-      {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
-  model.training_json = training.dump();
+  const Validation v = Validate(model.networks, windows.validation, model.normalisation, arch.features, arch.future_steps, 256);
+  model.training_json = TrainingRecord(data, o, windows, trainer).dump();
   json metrics = {{"validation", {{"rmse_m", v.rmse_m}, {"rmse_5s_m", v.rmse_5s_m}}}};
   if (intention) {
     metrics["validation"]["cross_entropy"] = v.ce;
