@@ -9,6 +9,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev                    # JSON, command line
   catch2 libbenchmark-dev                            # tests, benchmarks
   python3-matplotlib                                 # figures (/usr/bin/python3)
+  python3-scipy python3-statsmodels python3-pytest   # safelane report's statistics and their tests
   libopenmpi-dev openmpi-bin                         # MPI mode of benchmark closed-loop (optional at build time)
   clang-14 libclang-rt-14-dev                        # libFuzzer harnesses (tests/fuzz, CI's fuzz step)
 )

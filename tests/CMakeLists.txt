@@ -34,6 +34,14 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(compare_results_script PROPERTIES LABELS unit)
 endif()
 
+# safelane.report's statistics (python/safelane/report) against published worked examples and
+# seeded samples of known distributions: pytest with Debian's /usr/bin/python3 (scipy,
+# statsmodels; scripts/install-deps.sh installs them).
+add_test(NAME report_statistics
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(report_statistics PROPERTIES LABELS unit
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python")
+
 # Install the package into the build tree and build a consumer project against it: the
 # example of examples/use_installed/project.
 add_test(NAME install_consumer

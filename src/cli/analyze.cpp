@@ -80,19 +80,8 @@ nlohmann::json Provenance() {
             {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version}, {"eigen", b.eigen_version}}}};
 }
 
-// The plotting script: $SAFELANE_SOURCE_DIR/scripts, then the source tree above an in-tree
-// build folder (<src>/<build>/bin/safelane), then ./scripts.
-std::string FindPlotScript() {
-  std::vector<fs::path> candidates;
-  if (const char* s = std::getenv("SAFELANE_SOURCE_DIR"); s && *s) candidates.push_back(fs::path(s) / "scripts/plot_analysis.py");
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(exe.parent_path().parent_path().parent_path() / "scripts/plot_analysis.py");
-  candidates.push_back(fs::path("scripts/plot_analysis.py"));
-  for (const fs::path& p : candidates)
-    if (fs::is_regular_file(p, ec)) return p.string();
-  return "";
-}
+// The plotting script, found as every project script is (FindSourceFile).
+std::string FindPlotScript() { return FindSourceFile("scripts/plot_analysis.py"); }
 
 std::string Quote(const std::string& s) {
   std::string q = "'";

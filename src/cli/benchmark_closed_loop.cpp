@@ -4,7 +4,8 @@
 // JSON line per finished episode to the parent, which orders them by episode index: the result
 // does not depend on --jobs. With --json FILE the parent journals every finished episode in
 // FILE.partial.jsonl (--resume reruns only the missing ones) and writes FILE atomically once
-// the sweep is complete; --shard I/N runs one shard and writes a partial result for
+// the sweep is complete (with every episode's record, also as FILE.episodes.csv for a FILE.json);
+// --shard I/N runs one shard and writes a partial result for
 // `safelane merge`; under mpirun (a build with SAFELANE_WITH_MPI) the ranks share the episodes
 // and rank 0 writes the result (docs/scaling.md).
 #include <poll.h>
@@ -161,6 +162,7 @@ std::string RunEpisodeLine(const Scenario& base, int index, const ClosedLoopBenc
   nlohmann::json line = {{"episode", index}, {"seed", o.seed + index}, {"variants", nlohmann::json::object()}};
   try {
     const Scenario s = SampleScenario(base, static_cast<std::uint64_t>(o.seed + index));
+    line["sampled"] = SampledParametersJson(s);
     for (const std::string& v : variants) {
       const VariantRun run = RunVariant(s, v, copt);
       nlohmann::json m = MetricsJson(run.metrics);
@@ -370,6 +372,7 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
     part["config"] = config;
     part["depends_on_wall_clock"] = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
+    WriteFileAtomically(EpisodeRecordsCsvPath(o.json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
     WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << part.dump(1) << '\n'; });
     if (journal) journal->Remove();
     if (!o.quiet) {
@@ -389,7 +392,8 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   out["execution"] = execution;
   out["wall_s"] = wall_s;
   if (!o.json_path.empty()) {
-    WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
+    WriteFileAtomically(EpisodeRecordsCsvPath(o.json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
+    WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << SweepResultText(out); });
     if (journal) journal->Remove();
   }
   if (!o.quiet) {
@@ -418,7 +422,9 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--episodes", opts->episodes, "Number of sampled episodes")->capture_default_str();
   sub->add_option("--seed", opts->seed, "Episode i uses seed + i")->capture_default_str();
   sub->add_option("--jobs", opts->jobs, "Worker processes")->capture_default_str();
-  sub->add_option("--json", opts->json_path, "Write the aggregated result here (journal: FILE.partial.jsonl)")->check(kWritableFile);
+  sub->add_option("--json", opts->json_path,
+                  "Write the aggregated result with every episode's record here, the records also as CSV in "
+                  "FILE.episodes.csv (journal: FILE.partial.jsonl)")->check(kWritableFile);
   sub->add_option("--models", opts->models, "Networks for lstm/nio: sim or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();

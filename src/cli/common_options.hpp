@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include <algorithm>
@@ -156,6 +157,22 @@ inline nlohmann::json ProvenanceJson() {
           {"ipopt", b.ipopt_version},    {"sundials", b.sundials_version}, {"nlopt", b.nlopt_version},
           {"eigen", b.eigen_version},    {"prediction_kernel", nn::simd::InferenceKernelDescription()},
           {"blas", LoadedBlasLibrary()}, {"machine", MachineDescription()}};
+}
+
+/// A file of the source tree that the program runs (a project Python script): under
+/// $SAFELANE_SOURCE_DIR, then the source tree above an in-tree build folder
+/// (<src>/<build>/bin/safelane), then under the working directory. Empty when none exists.
+inline std::string FindSourceFile(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  if (const char* s = std::getenv("SAFELANE_SOURCE_DIR"); s && *s) candidates.push_back(fs::path(s) / relative);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path().parent_path() / relative);
+  candidates.push_back(fs::path(relative));
+  for (const fs::path& p : candidates)
+    if (fs::is_regular_file(p, ec)) return p.string();
+  return "";
 }
 
 }  // namespace safelane::cli

@@ -1,6 +1,7 @@
 // `safelane merge OUT.json SHARD.json...`: combines the partial results of
 // `benchmark closed-loop --shard I/N --json SHARD.json` into exactly the result file an unsharded
-// run writes (apart from timings and the execution record), after checking that the shards
+// run writes (apart from timings and the execution record; with every episode's record, and
+// those as CSV in OUT.episodes.csv for an OUT.json), after checking that the shards
 // belong to one sweep and that none is missing or given twice (docs/scaling.md).
 #include <fstream>
 #include <iostream>
@@ -59,7 +60,9 @@ int RunMerge(const MergeOptions& o) {
   out["execution"] = {{"merged_shards", static_cast<int>(shards.size())}, {"shards", m.shard_executions},
                       {"wall_s", wall_s}};
   out["wall_s"] = wall_s;  // total over the shards
-  WriteFileAtomically(o.out, [&](std::ostream& os) { os << out.dump(2) << '\n'; });
+  WriteFileAtomically(EpisodeRecordsCsvPath(o.out),
+                      [&](std::ostream& os) { os << EpisodeRecordsCsv(m.identity.variants, m.records); });
+  WriteFileAtomically(o.out, [&](std::ostream& os) { os << SweepResultText(out); });
   if (!o.quiet)
     std::printf("merged %zu shard(s) of %s (%d episodes, seed %lld) -> %s\n", shards.size(), m.identity.scenario.c_str(),
                 m.identity.episodes, m.identity.seed, o.out.c_str());

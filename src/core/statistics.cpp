@@ -32,4 +32,61 @@ double Quantile(std::vector<double> values, double q, NonFinite non_finite, doub
   return a + (pos - static_cast<double>(lo)) * (b - a);
 }
 
+namespace {
+
+// P(|T| <= t) for Student's t with integer nu (A&S 26.7.3 odd, 26.7.4 even), theta = atan(t / sqrt(nu)).
+double StudentTCentralProbability(double t, int nu) {
+  const double theta = std::atan(t / std::sqrt(static_cast<double>(nu)));
+  const double c = std::cos(theta), s = std::sin(theta), c2 = c * c;
+  constexpr double kPi = 3.14159265358979323846;
+  if (nu % 2 == 1) {
+    if (nu == 1) return 2.0 * theta / kPi;
+    double term = c, sum = c;  // c (1 + 2/3 c^2 + 2*4/(3*5) c^4 + ...), up to c^(nu-2)
+    for (int k = 2; k <= nu - 3; k += 2) {
+      term *= c2 * k / (k + 1.0);
+      sum += term;
+    }
+    return 2.0 / kPi * (theta + s * sum);
+  }
+  double term = 1.0, sum = 1.0;  // 1 + 1/2 c^2 + 1*3/(2*4) c^4 + ..., up to c^(nu-2)
+  for (int k = 1; k <= nu - 3; k += 2) {
+    term *= c2 * k / (k + 1.0);
+    sum += term;
+  }
+  return s * sum;
+}
+
+// The standard normal quantile by bisection on erfc (only used above 1000 degrees of freedom).
+double NormalQuantile(double p) {
+  double lo = -40.0, hi = 40.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double StudentTCritical(int dof, double coverage) {
+  if (dof < 1) throw std::invalid_argument("StudentTCritical: dof must be >= 1, got " + std::to_string(dof));
+  if (!(coverage > 0.0 && coverage < 1.0))
+    throw std::invalid_argument("StudentTCritical: coverage must be in (0, 1), got " + std::to_string(coverage));
+  if (dof > 1000) {  // A&S 26.7.5, four terms
+    const double x = NormalQuantile(0.5 + 0.5 * coverage), n = dof, x2 = x * x;
+    const double g1 = (x2 + 1.0) * x / 4.0;
+    const double g2 = ((5.0 * x2 + 16.0) * x2 + 3.0) * x / 96.0;
+    const double g3 = (((3.0 * x2 + 19.0) * x2 + 17.0) * x2 - 15.0) * x / 384.0;
+    const double g4 = ((((79.0 * x2 + 776.0) * x2 + 1482.0) * x2 - 1920.0) * x2 - 945.0) * x / 92160.0;
+    return x + g1 / n + g2 / (n * n) + g3 / (n * n * n) + g4 / (n * n * n * n);
+  }
+  double lo = 0.0, hi = 1.0;
+  while (StudentTCentralProbability(hi, dof) < coverage) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-13 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (StudentTCentralProbability(mid, dof) < coverage ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace safelane

@@ -379,6 +379,28 @@ Scenario SampleScenario(const Scenario& base, std::uint64_t seed) {
   throw InputError(base.source, 0, "family: no valid sample in 100 attempts; the last draw: " + last_error);
 }
 
+json SampledParametersJson(const Scenario& s) {
+  json agents = json::object(), events = json::object();
+  for (const AgentSpec& a : s.agents)
+    agents[std::to_string(a.id)] = {{"dx_m", a.dx_m},
+                                    {"speed_mps", a.speed_mps},
+                                    {"desired_speed_mps", a.driver.idm.desired_speed_mps},
+                                    {"time_headway_s", a.driver.idm.time_headway_s},
+                                    {"min_gap_m", a.driver.idm.min_gap_m},
+                                    {"max_accel_mps2", a.driver.idm.max_accel_mps2},
+                                    {"comfortable_decel_mps2", a.driver.idm.comfortable_decel_mps2}};
+  for (std::size_t i = 0; i < s.events.size(); ++i) {
+    const ScriptedEvent& e = s.events[i];
+    json j = {{"kind", ToString(e.kind)}, {"agent", e.agent_id}, {"time_s", e.time_s}};
+    if (e.kind == ScriptedEvent::Kind::kBrake) j["decel_mps2"] = e.decel_mps2;
+    events[std::to_string(i)] = std::move(j);
+  }
+  return {{"member", s.member ? json(*s.member) : json(nullptr)},
+          {"ego_speed_mps", s.ego.speed_mps},
+          {"agents", std::move(agents)},
+          {"events", std::move(events)}};
+}
+
 json ScenarioToJson(const Scenario& s) {
   json j;
   j["name"] = s.name;

@@ -176,22 +176,31 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
   return names;
 }
 
+const char* const kSummaryCi95Method =
+    "Student t interval of the mean (n - 1 degrees of freedom, 95 %), intersected with the observed [min, max]; "
+    "null for n < 2";
+
 json SummaryStatistics(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   if (v.empty())
-    return {{"n", 0}, {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr}, {"max", nullptr}, {"ci95", nullptr}};
+    return {{"n", 0},          {"mean", nullptr}, {"median", nullptr}, {"p95", nullptr},
+            {"min", nullptr},  {"max", nullptr},  {"ci95", nullptr}};
   std::sort(v.begin(), v.end());  // also fixes the order of the sums below
   const auto q = [&](double p) { return Quantile(v, p, NonFinite::kDrop, std::numeric_limits<double>::quiet_NaN()); };
+  const std::size_t n = v.size();
   double mean = 0;
   for (double x : v) mean += x;
-  mean /= v.size();
-  double var = 0;
-  for (double x : v) var += (x - mean) * (x - mean);
-  var = v.size() > 1 ? var / (v.size() - 1) : 0.0;
-  // 95 % confidence interval of the mean, normal approximation (the episodes are independent draws).
-  const double half = 1.959964 * std::sqrt(var / v.size());
-  return {{"n", v.size()},   {"mean", mean},    {"median", q(0.5)},
-          {"p95", q(0.95)},  {"max", v.back()}, {"ci95", {mean - half, mean + half}}};
+  mean /= n;
+  json ci = nullptr;
+  if (n >= 2) {
+    double var = 0;
+    for (double x : v) var += (x - mean) * (x - mean);
+    var /= n - 1;
+    const double half = StudentTCritical(static_cast<int>(n - 1), 0.95) * std::sqrt(var / n);
+    ci = {std::max(v.front(), mean - half), std::min(v.back(), mean + half)};
+  }
+  return {{"n", n},          {"mean", mean},       {"median", q(0.5)}, {"p95", q(0.95)},
+          {"min", v.front()}, {"max", v.back()},   {"ci95", ci}};
 }
 
 json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, const std::map<int, json>& records,
@@ -242,7 +251,102 @@ json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, co
   }
   out["errors"] = errors;
   out["scenario_definition"] = scenario_definition;
+  out["ci95_method"] = kSummaryCi95Method;
+  json episode_records = json::array();
+  for (const auto& [i, j] : records) episode_records.push_back(j);
+  out["episode_records"] = std::move(episode_records);
   return out;
+}
+
+namespace {
+
+// Leaves of `j` as (path, value), paths joined with '.'; empty objects and arrays give none.
+void Flatten(const json& j, const std::string& prefix, std::vector<std::pair<std::string, json>>& out) {
+  if (j.is_object()) {
+    for (const auto& [k, v] : j.items()) Flatten(v, prefix.empty() ? k : prefix + "." + k, out);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) Flatten(j[i], prefix + "." + std::to_string(i), out);
+  } else {
+    out.emplace_back(prefix, j);
+  }
+}
+
+std::string CsvCell(const json& v) {
+  if (v.is_null()) return "";
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (!v.is_string()) return v.dump();  // numbers: the shortest text that reads back the same double
+  const std::string s = v.get<std::string>();
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+}  // namespace
+
+std::string EpisodeRecordsCsv(const std::vector<std::string>& variants, const std::map<int, json>& records) {
+  using Row = std::map<std::string, json>;
+  std::vector<Row> rows;
+  std::set<std::string> sampled_columns, metric_columns;
+  for (const auto& [i, r] : records) {
+    std::vector<std::pair<std::string, json>> sampled;
+    if (r.contains("sampled")) Flatten(r["sampled"], "sampled", sampled);
+    for (const auto& [k, v] : sampled) sampled_columns.insert(k);
+    for (const std::string& variant : variants) {
+      Row row;
+      row["episode"] = i;
+      row["seed"] = r.value("seed", json());
+      row["variant"] = variant;
+      row["error"] = r.value("error", json());
+      for (const auto& [k, v] : sampled) row[k] = v;
+      if (r.contains("variants") && r["variants"].contains(variant)) {
+        std::vector<std::pair<std::string, json>> metrics;
+        Flatten(r["variants"][variant], "", metrics);
+        for (auto& [k, v] : metrics) {
+          metric_columns.insert(k);
+          row[k] = std::move(v);
+        }
+      } else if (!r.contains("error")) {
+        continue;  // a variant not run in this episode (not part of the sweep)
+      }
+      rows.push_back(std::move(row));
+    }
+  }
+  std::vector<std::string> columns = {"episode", "seed", "variant", "error"};
+  columns.insert(columns.end(), sampled_columns.begin(), sampled_columns.end());
+  columns.insert(columns.end(), metric_columns.begin(), metric_columns.end());
+  std::string out;
+  for (std::size_t c = 0; c < columns.size(); ++c) out += (c ? "," : "") + CsvCell(columns[c]);
+  out += "\n";
+  for (const Row& row : rows) {
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (c) out += ",";
+      const auto it = row.find(columns[c]);
+      if (it != row.end()) out += CsvCell(it->second);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::string SweepResultText(const json& result) {
+  if (!result.is_object() || !result.contains("episode_records") || result.size() < 2) return result.dump(2) + "\n";
+  json rest = result;
+  const json records = rest["episode_records"];
+  rest.erase("episode_records");
+  std::string text = rest.dump(2);  // "{\n  ...\n}"
+  std::string tail = ",\n  \"episode_records\": [";
+  for (std::size_t i = 0; i < records.size(); ++i) tail += (i ? ",\n    " : "\n    ") + records[i].dump();
+  tail += records.empty() ? "]" : "\n  ]";
+  text.insert(text.size() - 2, tail);
+  return text + "\n";
+}
+
+std::string EpisodeRecordsCsvPath(const std::string& json_path) {
+  const std::string ext = ".json";
+  if (json_path.size() > ext.size() && json_path.compare(json_path.size() - ext.size(), ext.size(), ext) == 0)
+    return json_path.substr(0, json_path.size() - ext.size()) + ".episodes.csv";
+  return json_path + ".episodes.csv";
 }
 
 json ShardResultJson(const SweepIdentity& id, const ShardSpec& shard, const json& scenario_definition,

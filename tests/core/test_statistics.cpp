@@ -63,3 +63,25 @@ TEST_CASE("Quantile drops or keeps non-finite values as asked", "[unit][core]") 
 TEST_CASE("Quantile rejects q outside [0, 1]", "[unit][core]") {
   for (double q : {-0.01, 1.01, kNaN}) CHECK_THROWS_AS(Quantile({1, 2}, q, NonFinite::kKeep, 0.0), std::invalid_argument);
 }
+
+// Critical values of Student's t against tables (scipy.stats.t.ppf(0.5 + coverage / 2, dof),
+// 1.10.1), across the closed form (odd and even dof), the switch to the expansion at 1000 and
+// far above it. 1e-6 relative: the bisection stops at 1e-13, the expansion's error is < 1e-9.
+TEST_CASE("StudentTCritical matches tabulated quantiles", "[unit][core]") {
+  struct Case {
+    int dof;
+    double coverage, t;
+  };
+  const Case cases[] = {{1, 0.95, 12.706204736432095},  {2, 0.95, 4.302652729911275},  {3, 0.95, 3.182446305284263},
+                        {4, 0.95, 2.7764451051977987},  {9, 0.95, 2.2621571627409915}, {30, 0.95, 2.0422724563012373},
+                        {100, 0.95, 1.9839715184496334}, {1000, 0.95, 1.9623390808264074},
+                        {1001, 0.95, 1.9623367052808787}, {5000, 0.95, 1.9604385517065075},
+                        {100000, 0.95, 1.9599877075346093}, {1, 0.9, 6.313751514800932},
+                        {4, 0.9, 2.13184678133629},      {1001, 0.9, 1.6463772921994675}};
+  for (const Case& c : cases) {
+    INFO("dof " << c.dof << ", coverage " << c.coverage);
+    CHECK(StudentTCritical(c.dof, c.coverage) == Approx(c.t).epsilon(1e-6));
+  }
+  CHECK_THROWS_AS(StudentTCritical(0, 0.95), std::invalid_argument);
+  CHECK_THROWS_AS(StudentTCritical(3, 1.0), std::invalid_argument);
+}

@@ -99,6 +99,57 @@ std::string WithoutCsvColumn(const std::string& csv, const std::string& column) 
   return out.str();
 }
 
+/// The CSV without the timing columns (safelane::NonDeterministicResultKeys, by header name).
+std::string CsvWithoutTimingColumns(const std::string& csv) {
+  std::istringstream in(csv);
+  std::ostringstream out;
+  std::vector<bool> keep;
+  const auto& skip = safelane::NonDeterministicResultKeys();
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    if (keep.empty())
+      for (const auto& c : cells) keep.push_back(std::find(skip.begin(), skip.end(), c) == skip.end());
+    REQUIRE(cells.size() == keep.size());
+    for (std::size_t i = 0; i < cells.size(); ++i)
+      if (keep[i]) out << cells[i] << ',';
+    out << '\n';
+  }
+  return out.str();
+}
+
+/// Every episode's record is in the result (ascending, with its sampled parameters and the
+/// variant's metrics and status) and in FILE.episodes.csv beside it, one row per episode, the
+/// same as in the reference `ref` apart from the timing columns.
+void CheckEpisodeRecords(const std::string& result, const std::string& ref) {
+  INFO(result);
+  const json j = ReadJson(result);
+  REQUIRE(j.contains("episode_records"));
+  const json& r = j["episode_records"];
+  REQUIRE(r.size() == static_cast<std::size_t>(kEpisodes));
+  for (int i = 0; i < kEpisodes; ++i) {
+    CHECK(r[i].at("episode") == i);
+    CHECK(r[i].at("seed") == 11 + i);
+    CHECK(r[i].at("sampled").at("member") == 11 + i);
+    CHECK(r[i].at("sampled").at("ego_speed_mps").is_number());
+    CHECK(r[i].at("variants").at("cv").at("status").is_string());
+    CHECK(r[i].at("variants").at("cv").at("max_rai_gap").is_number());
+  }
+  // The records differ between episodes (the family is sampled), so the checks above see them.
+  CHECK(r[0]["sampled"]["ego_speed_mps"] != r[1]["sampled"]["ego_speed_mps"]);
+  const std::string csv_path = safelane::EpisodeRecordsCsvPath(result);
+  CHECK(csv_path.size() > 13);
+  CHECK(csv_path.substr(csv_path.size() - 13) == ".episodes.csv");
+  const std::string csv = Slurp(csv_path);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == kEpisodes + 1);
+  CHECK_THAT(csv.substr(0, csv.find('\n')), Catch::Contains("episode,seed,variant,error,") &&
+                                                Catch::Contains("sampled.ego_speed_mps") &&
+                                                Catch::Contains("max_rai_gap"));
+  if (result != ref) CHECK(CsvWithoutTimingColumns(csv) == CsvWithoutTimingColumns(Slurp(safelane::EpisodeRecordsCsvPath(ref))));
+}
+
 /// The reference: an uninterrupted, unsharded run with one worker.
 std::string Reference(const TempDir& dir) {
   const std::string ref = dir / "ref.json";
@@ -106,6 +157,7 @@ std::string Reference(const TempDir& dir) {
   const json j = ReadJson(ref);
   REQUIRE(j["variants"]["cv"]["episodes"] == kEpisodes);
   REQUIRE(j["errors"].empty());
+  CheckEpisodeRecords(ref, ref);
   return ref;
 }
 
@@ -120,6 +172,7 @@ TEST_CASE("benchmark closed-loop results are identical across runs and --jobs", 
   CheckSameResult(ref, dir / "again.json");
   CheckSameResult(ref, dir / "jobs2.json");
   CheckSameResult(ref, dir / "jobs3.json");
+  CheckEpisodeRecords(dir / "jobs2.json", ref);
   // The comparison sees the numbers: another seed gives another result.
   REQUIRE(Run(Sweep(kEpisodes, dir / "seed12.json", "--jobs 2", 12)) == 0);
   CHECK_FALSE(json::diff(safelane::WithoutNonDeterministicKeys(ReadJson(ref)),
@@ -225,6 +278,9 @@ TEST_CASE("shards merge into exactly the unsharded result", "[integration][scale
   const std::string merge = std::string(SAFELANE_CLI) + " merge --quiet ";
   REQUIRE(Run(merge + (dir / "merged.json") + " " + (dir / "s2.json") + " " + (dir / "s0.json") + " " + (dir / "s1.json")) == 0);
   CheckSameResult(ref, dir / "merged.json");
+  CheckEpisodeRecords(dir / "merged.json", ref);
+  const std::string shard_csv = Slurp(dir / "s1.episodes.csv");  // the shard's own records: header + episode 1
+  CHECK(std::count(shard_csv.begin(), shard_csv.end(), '\n') == 2);
 
   {  // a missing shard
     CHECK(Run(merge + (dir / "m.json") + " " + (dir / "s0.json") + " " + (dir / "s1.json"), dir / "err") == 3);
@@ -259,6 +315,7 @@ TEST_CASE("2 MPI ranks give the single-process result", "[integration][scale]") 
   const json j = ReadJson(out);
   CHECK(j["execution"]["mpi_ranks"] == 2);
   CheckSameResult(ref, out);
+  CheckEpisodeRecords(out, ref);
   // Resume and shards work under MPI as well: half the sweep, then the rest with 2 ranks.
   const std::string part = dir / "part.json";
   CHECK(Run(Sweep(kEpisodes, part, "--max-new-episodes 1"), dir / "err") == 1);
@@ -266,3 +323,109 @@ TEST_CASE("2 MPI ranks give the single-process result", "[integration][scale]") 
   CheckSameResult(ref, part);
 }
 #endif
+
+// ---- safelane report ---------------------------------------------------------------------------
+
+namespace {
+
+const std::string kReport = std::string(SAFELANE_CLI) + " report --quiet --resamples 500 ";
+
+/// The table rows (lines starting with '|') of a Markdown table: the caption names the files.
+std::string TableRows(const std::string& path) {
+  std::istringstream in(Slurp(path));
+  std::string rows;
+  for (std::string l; std::getline(in, l);)
+    if (!l.empty() && l[0] == '|') rows += l + "\n";
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("report: paired comparisons from the episode records of a whole, a sharded and a merged sweep",
+          "[integration][scale][report]") {
+  TempDir dir("safelane-test-report-paired");
+  // Every variant on 3 episodes of 2 s (the paired comparisons need several variants).
+  const std::string all = std::string(SAFELANE_CLI) +
+                          " benchmark closed-loop --scenario emergency-braking --models sim --duration 2 --quiet"
+                          " --seed 5 --episodes 3 --json ";
+  REQUIRE(Run(all + (dir / "whole.json") + " --jobs 2") == 0);
+  REQUIRE(Run(all + (dir / "s0.json") + " --shard 0/2") == 0);
+  REQUIRE(Run(all + (dir / "s1.json") + " --shard 1/2") == 0);
+  REQUIRE(Run(std::string(SAFELANE_CLI) + " merge --quiet " + (dir / "merged.json") + " " + (dir / "s1.json") + " " +
+              (dir / "s0.json")) == 0);
+  CHECK(ReadJson(dir / "merged.json")["episode_records"].size() == 3);
+  REQUIRE(Run(kReport + (dir / "whole.json") + " --out " + (dir / "r-whole"), dir / "err") == 0);
+  REQUIRE(Run(kReport + (dir / "merged.json") + " --no-figures --out " + (dir / "r-merged")) == 0);
+  REQUIRE(Run(kReport + (dir / "s0.json") + " " + (dir / "s1.json") + " --no-figures --out " + (dir / "r-shards")) == 0);
+  const std::string tables = "/monte-carlo-emergency-braking/tables/";
+  const std::string paired = TableRows(dir / ("r-whole" + tables + "paired.md"));
+  INFO(paired);
+  // Every variant against CV-MPC and LSTM-MPC against NIO-MPC, Holm-corrected, on the 3 episodes.
+  for (const char* row : {"| max RAI_gap [-] | LSTM-MPC − CV-MPC | 3 |", "| max RAI_gap [-] | NIO-MPC − CV-MPC | 3 |",
+                          "| max RAI_gap [-] | oracle-MPC − CV-MPC | 3 |", "| min gap [m] | LSTM-MPC − NIO-MPC | 3 |"})
+    CHECK_THAT(paired, Catch::Contains(row));
+  CHECK_THAT(Slurp(dir / ("r-whole" + tables + "paired.md")), Catch::Contains("Holm-corrected"));
+  CHECK_THAT(paired, !Catch::Contains("solve time"));  // timing is not tested
+  // The same records, whether from the whole sweep, the merged shards or the shards themselves.
+  CHECK(TableRows(dir / ("r-merged" + tables + "paired.md")) == paired);
+  CHECK(TableRows(dir / ("r-shards" + tables + "paired.md")) == paired);
+  CHECK(TableRows(dir / ("r-shards" + tables + "counts.md")) == TableRows(dir / ("r-whole" + tables + "counts.md")));
+  // LaTeX with booktabs, the method in the caption; figures in three formats at two widths.
+  const std::string tex = Slurp(dir / ("r-whole" + tables + "means.tex"));
+  CHECK_THAT(tex, Catch::Contains("\\toprule") && Catch::Contains("\\bottomrule") && Catch::Contains("BCa bootstrap") &&
+                      Catch::Contains("500 resamples"));
+  for (const char* fig : {"risk-efficiency", "distributions-risk", "paired-risk"})
+    for (const char* width : {"1col", "2col"})
+      for (const char* fmt : {"pdf", "svg", "png"}) {
+        const std::string f = dir / ("r-whole/monte-carlo-emergency-braking/figures/" + std::string(fig) + "-" + width + "." + fmt);
+        INFO(f);
+        CHECK(fs::file_size(f) > 1000);
+      }
+  CHECK(fs::exists(dir / "r-whole/report.md"));
+  CHECK_FALSE(fs::exists(dir / "r-whole.partial"));
+}
+
+TEST_CASE("report refuses to combine runs that differ, unless --allow-mixed", "[integration][scale][report]") {
+  TempDir dir("safelane-test-report-mixed");
+  REQUIRE(Run(Sweep(2, dir / "a.json", "", 11)) == 0);
+  REQUIRE(Run(Sweep(2, dir / "b.json", "", 21)) == 0);                   // another seed: poolable
+  REQUIRE(Run(std::string(SAFELANE_CLI) +  // another scenario definition: 2.5 s episodes
+              " benchmark closed-loop --scenario emergency-braking --variant cv --models ngsim --duration 2.5 --quiet"
+              " --seed 31 --episodes 2 --json " + (dir / "c.json")) == 0);
+  {  // a result of another commit (the field edited: a second build is not at hand in a test)
+    json j = ReadJson(dir / "a.json");
+    j["provenance"]["commit"] = "0123456789abcdef";
+    for (json& r : j["episode_records"]) r["seed"] = r["seed"].get<int>() + 100;  // distinct episodes
+    std::ofstream(dir / "other-commit.json") << j.dump();
+  }
+  // The same sweep's files pool their episodes.
+  REQUIRE(Run(kReport + (dir / "a.json") + " " + (dir / "b.json") + " --no-figures --out " + (dir / "ok")) == 0);
+  CHECK_THAT(Slurp(dir / "ok/monte-carlo-emergency-braking/tables/means.md"), Catch::Contains("4 episodes"));
+  // Another scenario definition: refused, naming both files and the field.
+  CHECK(Run(kReport + (dir / "a.json") + " " + (dir / "c.json") + " --out " + (dir / "bad"), dir / "err") == 3);
+  std::string err = Slurp(dir / "err");
+  CHECK_THAT(err, Catch::Contains("refusing to combine") && Catch::Contains("a.json") && Catch::Contains("c.json") &&
+                      Catch::Contains("sweep.config_hash") && Catch::Contains("--allow-mixed"));
+  CHECK_FALSE(fs::exists(dir / "bad"));
+  CHECK_FALSE(fs::exists(dir / "bad.partial"));
+  // Another commit: refused too.
+  CHECK(Run(kReport + (dir / "a.json") + " " + (dir / "other-commit.json") + " --out " + (dir / "bad"), dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("provenance.commit") && Catch::Contains("other-commit.json"));
+  // The same episodes twice: refused, --allow-mixed or not.
+  CHECK(Run(kReport + (dir / "a.json") + " " + (dir / "a.json") + " --allow-mixed --out " + (dir / "bad"), dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("seed 11") && Catch::Contains("twice"));
+  CHECK_FALSE(fs::exists(dir / "bad"));
+  // --allow-mixed: a warning naming the difference, and the captions say so.
+  REQUIRE(Run(kReport + (dir / "a.json") + " " + (dir / "c.json") + " --allow-mixed --no-figures --out " + (dir / "mixed"),
+              dir / "err") == 0);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("warning") && Catch::Contains("sweep.config_hash"));
+  CHECK_THAT(Slurp(dir / "mixed/monte-carlo-emergency-braking/tables/means.md"), Catch::Contains("--allow-mixed"));
+  // Bad input: a file that is not a result, named; an existing folder that is not a report.
+  { std::ofstream(dir / "junk.json") << "{\"x\": 1}"; }
+  CHECK(Run(kReport + (dir / "junk.json") + " --out " + (dir / "bad"), dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("junk.json") && Catch::Contains("not a result file"));
+  fs::create_directories(dir / "notes");
+  { std::ofstream(dir / "notes/keep.txt") << "mine"; }
+  CHECK(Run(kReport + (dir / "a.json") + " --no-figures --out " + (dir / "notes"), dir / "err") == 2);
+  CHECK(Slurp(dir / "notes/keep.txt") == "mine");
+}

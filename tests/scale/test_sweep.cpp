@@ -3,6 +3,8 @@
 // its error cases. Synthetic episode records stand in for closed-loop episodes (fast).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -224,4 +226,58 @@ TEST_CASE("timing and execution keys are removed at every depth, nothing else", 
                      {"variants", {{"cv", {{"metrics", {{"min_gap_m", 4}}}}}}},
                      {"list", {{{"x", 1}}}}};
   CHECK(WithoutNonDeterministicKeys(j) == want);
+}
+
+TEST_CASE("the summary's ci95 is Student's t and never leaves the observed range", "[unit][scale]") {
+  // n = 4, mean 2.5, s = sqrt(5/3): t(0.975, 3) = 3.1824463 (1.96 would make it 38 % narrower).
+  const json a = SummaryStatistics({1.0, 2.0, 3.0, 4.0});
+  const double half = 3.182446305284263 * std::sqrt(5.0 / 3.0 / 4.0);
+  CHECK(a["ci95"][0].get<double>() == Approx(std::max(1.0, 2.5 - half)));
+  CHECK(a["ci95"][1].get<double>() == Approx(std::min(4.0, 2.5 + half)));
+  CHECK(a["min"] == 1.0);
+  // Many zeros and one large value (a max RAI): the t interval's lower end would be negative.
+  const json b = SummaryStatistics({0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.9});
+  CHECK(b["ci95"][0].get<double>() == 0.0);
+  CHECK(b["ci95"][1].get<double>() == Approx(0.1125 + 2.364624251592785 * std::sqrt(0.10125 / 8.0)));
+  // Without the clipping the lower bound is below the smallest value.
+  CHECK(0.1125 - 2.364624251592785 * std::sqrt(0.10125 / 8.0) < 0.0);
+  CHECK(SummaryStatistics({3.0})["ci95"].is_null());  // no interval from one episode
+  CHECK(SummaryStatistics({3.0})["mean"] == 3.0);
+}
+
+TEST_CASE("the aggregate keeps every episode record and writes them as CSV", "[unit][scale]") {
+  const SweepIdentity id = Identity();
+  std::map<int, json> r = Records(id);
+  r[2]["sampled"] = {{"member", 3}, {"ego_speed_mps", 20.5}, {"agents", {{"1", {{"dx_m", 30.0}}}}}};
+  r[5] = {{"episode", 5}, {"seed", 6}, {"variants", json::object()}, {"error", "boom, \"quoted\""}};
+  const json a = AggregateSweep(id, json{{"name", "x"}}, r);
+  REQUIRE(a["episode_records"].size() == 7);
+  for (int i = 0; i < 7; ++i) CHECK(a["episode_records"][i] == r[i]);
+  const std::string csv = EpisodeRecordsCsv(id.variants, r);
+  std::istringstream in(csv);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  REQUIRE(lines.size() == 1 + 7 * 2);  // header, then every episode x {cv, oracle}
+  CHECK(lines[0].rfind("episode,seed,variant,error,sampled.agents.1.dx_m,sampled.ego_speed_mps,sampled.member,", 0) == 0);
+  CHECK_THAT(lines[0], Catch::Contains(",max_rai_gap,") && Catch::Contains(",status,"));
+  CHECK(lines[5].rfind("2,3,cv,,30.0,20.5,3,", 0) == 0);  // episode 2's sampled parameters
+  CHECK(lines[1].rfind("0,1,cv,,,,,", 0) == 0);           // none recorded for episode 0
+  CHECK(lines[11].rfind("5,6,cv,\"boom, \"\"quoted\"\"\",,,,", 0) == 0);  // the failed episode, quoted
+  CHECK(EpisodeRecordsCsvPath("out/mc.json") == "out/mc.episodes.csv");
+  CHECK(EpisodeRecordsCsvPath("mc") == "mc.episodes.csv");
+}
+
+TEST_CASE("a result file's text holds the same JSON with one episode record per line", "[unit][scale]") {
+  const SweepIdentity id = Identity();
+  const json a = AggregateSweep(id, json{{"name", "x"}}, Records(id));
+  const std::string text = SweepResultText(a);
+  CHECK(json::parse(text) == a);
+  std::istringstream in(text);
+  int record_lines = 0;
+  for (std::string l; std::getline(in, l);) record_lines += l.rfind("    {\"episode\":", 0) == 0 ? 1 : 0;
+  CHECK(record_lines == 7);  // each of the 7 records on its own line
+  CHECK(text.find("\n    {\"episode\":3,") != std::string::npos);
+  json empty = a;
+  empty["episode_records"] = json::array();
+  CHECK(json::parse(SweepResultText(empty)) == empty);
 }

@@ -24,4 +24,12 @@ enum class NonFinite {
 /// Throws std::invalid_argument when q is not in [0, 1].
 double Quantile(std::vector<double> values, double q, NonFinite non_finite, double empty_result);
 
+/// The two-sided critical value of Student's t distribution with `dof` >= 1 degrees of freedom:
+/// the t with P(|T| <= t) = `coverage` (0.95 gives 12.706 for 1, 2.776 for 4, 1.984 for 100).
+/// P(|T| <= t) is the closed form for integer degrees of freedom (Abramowitz & Stegun 1964,
+/// 26.7.3 and 26.7.4), inverted by bisection; above 1000 degrees of freedom the expansion of
+/// A&S 26.7.5 about the normal quantile (error below 1e-9 there). Throws std::invalid_argument
+/// for dof < 1 or coverage outside (0, 1).
+double StudentTCritical(int dof, double coverage);
+
 }  // namespace safelane

@@ -93,6 +93,12 @@ Scenario SampleScenario(const Scenario& base, std::uint64_t seed);
 
 nlohmann::json ScenarioToJson(const Scenario& s);
 
+/// What SampleScenario drew for a family member, for the per-episode records of a Monte-Carlo
+/// sweep: `{"member", "ego_speed_mps", "agents": {"<id>": {"dx_m", "speed_mps",
+/// "desired_speed_mps", "time_headway_s", "min_gap_m", "max_accel_mps2",
+/// "comfortable_decel_mps2"}}, "events": {"<index>": {"kind", "agent", "time_s"[, "decel_mps2"]}}}`.
+nlohmann::json SampledParametersJson(const Scenario& s);
+
 /// The traffic of a scenario at t = 0 (the ego is placed too).
 TrafficWorld MakeTrafficWorld(const Scenario& s);
 

@@ -86,16 +86,37 @@ class SweepJournal {
 /// The metrics aggregated over episodes, in result-file order (docs/closed-loop.md).
 const std::vector<std::string>& SweepAggregatedMetrics();
 
-/// n, mean, median, p95 and the 95 % confidence interval of the mean of the finite values.
+/// n, mean, median, p95, min, max and `ci95` of the finite values: the 95 % confidence interval
+/// of the mean by Student's t with n - 1 degrees of freedom, intersected with the observed
+/// [min, max] (a mean cannot lie outside it, and so never outside the metric's physical range);
+/// null for n < 2. It assumes independent episodes and a mean that is about normal, which skewed
+/// metrics with many zeros (max RAI) need many episodes for: `safelane report` gives bootstrap
+/// intervals from the per-episode records instead (docs/closed-loop.md, "Statistics").
 nlohmann::json SummaryStatistics(std::vector<double> values);
+/// The method of SummaryStatistics' ci95, as recorded in the result files.
+extern const char* const kSummaryCi95Method;
 
 /// The result of a whole sweep from its episode records (all of 0 .. episodes-1): identity
 /// fields, per variant episode count, collisions, fallbacks and statistics of every aggregated
-/// metric, the episodes' errors, and `scenario_definition`. Provenance and execution (timings,
+/// metric, the episodes' errors, `scenario_definition`, and every episode record, ascending, in
+/// `episode_records` (for paired comparisons of the variants on the same episodes). Provenance and execution (timings,
 /// process counts) are added by the caller. Throws InputError(source) if a record is missing or
 /// malformed.
 nlohmann::json AggregateSweep(const SweepIdentity& identity, const nlohmann::json& scenario_definition,
                               const std::map<int, nlohmann::json>& records, const std::string& source = "sweep");
+
+/// The text of a result file: `result` indented by 2, except `episode_records`, last, with one
+/// record per line (a 200-episode file of four variants is then 1.3 MB instead of 4.5).
+std::string SweepResultText(const nlohmann::json& result);
+
+/// The episode records as CSV: one row per episode and variant (in `variants` order), columns
+/// `episode`, `seed`, `variant`, `error`, then the sampled parameters (`sampled.` + path, e.g.
+/// `sampled.agents.2.dx_m`) and the variant's metrics (`status`, `max_rai_gap`, ...,
+/// `mpc_faults.iteration_limit`), each the union over all rows in name order; empty cells for
+/// absent or null values (a metric undefined in the episode, an episode that failed).
+std::string EpisodeRecordsCsv(const std::vector<std::string>& variants, const std::map<int, nlohmann::json>& records);
+/// Where the CSV of a result file goes: FILE.json -> FILE.episodes.csv (else FILE.episodes.csv appended).
+std::string EpisodeRecordsCsvPath(const std::string& json_path);
 
 /// A shard's partial result: `{"format": "safelane-sweep-shard", "sweep", "shard": "I/N",
 /// "scenario_definition", "episodes": [records ascending], "provenance", "execution"}`.
