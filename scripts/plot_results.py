@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Figures of a safelane closed-loop comparison (as the paper's figures 4 and 5, and more).
 
-Usage: scripts/plot_results.py RESULTS_DIR
+Usage: scripts/plot_results.py RESULTS_DIR [--allow-mixed]
 
 RESULTS_DIR holds one folder per scenario, each with one folder per variant containing
 timeseries.csv (ego and metrics, one row per control step) and agents.csv (every surrounding
@@ -15,9 +15,13 @@ vehicle). Writes RESULTS_DIR/<scenario>/figures/*.png:
                  5) against its true path, at chosen times (forecasts.csv, agents.csv)
   plan.png       the MPC's planned lateral position and speed at the same times against the
                  driven ones (plan.csv)
+Variants whose summary.json records another commit or configuration than the others (a folder
+copied in from another run) are refused (exit 3, naming the files and fields) unless
+--allow-mixed. For paper figures and tables see `safelane report` (docs/closed-loop.md).
 Needs Debian's python3-matplotlib (/usr/bin/python3).
 """
 import csv
+import json
 import math
 import os
 import sys
@@ -242,11 +246,42 @@ def plot_plans(folder, variants, data, forecast_times, save):
     save(fig, "plan.png")
 
 
+def check_same_run(root, allow_mixed):
+    """The variants drawn together must come from one commit and configuration (their
+    summary.json files): else exit 3 naming the folders and fields, or a warning with --allow-mixed."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+    from safelane.report.results import json_differences  # noqa: E402
+    first, problems = None, []
+    for scenario in sorted(os.listdir(root)):
+        for variant in sorted(os.listdir(os.path.join(root, scenario))) if os.path.isdir(os.path.join(root, scenario)) else []:
+            path = os.path.join(root, scenario, variant, "summary.json")
+            if not os.path.isfile(path):
+                continue
+            with open(path) as f:
+                j = json.load(f)
+            mine = {"provenance": {"commit": j.get("provenance", {}).get("commit")}, "config": j.get("config")}
+            if first is None:
+                first = (path, mine)
+                continue
+            d = json_differences(first[1], mine)
+            if d:
+                problems.append(f"{first[0]} and {path} differ: " + "; ".join(d))
+    for p in problems:
+        print(("warning: drawing together anyway (--allow-mixed): " if allow_mixed else "") + p, file=sys.stderr)
+    if problems and not allow_mixed:
+        print("refusing to draw runs of different commits or configurations together (--allow-mixed to draw them anyway)",
+              file=sys.stderr)
+        sys.exit(3)
+
+
 def main(argv):
+    allow_mixed = "--allow-mixed" in argv
+    argv = [a for a in argv if a != "--allow-mixed"]
     if len(argv) != 2 or not os.path.isdir(argv[1]):
         print(__doc__.strip(), file=sys.stderr)
         return 2
     root = argv[1]
+    check_same_run(root, allow_mixed)
     written = []
     for entry in sorted(os.listdir(root)):
         path = os.path.join(root, entry)

@@ -11,6 +11,8 @@ DAGGER = "\u2020"
 def number(x, decimals):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "n/a"
+    if x != 0 and abs(x) < 0.5 * 10.0 ** -decimals:  # would print as zero: two significant digits
+        return f"{x:.1e}"
     s = f"{x:.{decimals}f}"
     if s.lstrip("-").strip("0.") == "":  # no "-0.000"
         s = s.lstrip("-")
