@@ -42,6 +42,13 @@ add_test(NAME report_statistics
 set_tests_properties(report_statistics PROPERTIES LABELS unit
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python")
 
+# The results pages of docs/results/ are what `safelane report` makes of the result files
+# committed there: the report is made again and its tables and report.md compared, file by file.
+add_test(NAME report_docs_tables
+  COMMAND ${CMAKE_COMMAND} -DSAFELANE=$<TARGET_FILE:safelane_cli> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/report-docs-test -P ${CMAKE_CURRENT_SOURCE_DIR}/report/docs_tables.cmake)
+set_tests_properties(report_docs_tables PROPERTIES LABELS integration TIMEOUT 600)
+
 # Install the package into the build tree and build a consumer project against it: the
 # example of examples/use_installed/project.
 add_test(NAME install_consumer

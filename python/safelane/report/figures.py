@@ -18,7 +18,7 @@ PNG_DPI = 300
 plt.rcParams.update({
     "font.size": 7, "axes.labelsize": 7, "axes.titlesize": 7, "legend.fontsize": 6.5, "xtick.labelsize": 6.5,
     "ytick.labelsize": 6.5, "lines.linewidth": 1.0, "axes.grid": True, "grid.linewidth": 0.3, "grid.alpha": 0.5,
-    "pdf.fonttype": 42, "svg.hashsalt": "safelane", "savefig.bbox": "tight", "savefig.pad_inches": 0.02,
+    "pdf.fonttype": 42, "svg.fonttype": "none", "svg.hashsalt": "safelane", "savefig.bbox": "tight", "savefig.pad_inches": 0.02,
 })
 SHORT = {"lstm": "LSTM", "nio": "NIO", "cv": "CV", "oracle": "oracle"}
 
@@ -63,7 +63,10 @@ def distributions(st, folder, written):
                     bp["boxes"][0].set_facecolor(M.colour(v))
                     bp["boxes"][0].set_alpha(0.35)
                     jitter = np.random.default_rng(i).uniform(-0.18, 0.18, d.size)
-                    ax.scatter(i + jitter, d, s=1.5, color=M.colour(v), alpha=0.5, linewidths=0, zorder=3)
+                    # Every episode a dot, rasterised inside the vector formats (thousands of dots
+                    # would make each SVG and PDF a megabyte); boxes, axes and text stay vector.
+                    ax.scatter(i + jitter, d, s=1.5, color=M.colour(v), alpha=0.5, linewidths=0, zorder=3,
+                               rasterized=True)
                     ax.scatter([i], [d.mean()], marker="D", s=9, facecolor="white", edgecolor="black",
                                linewidths=0.5, zorder=4)
                 ax.set_xticks(list(pos))
@@ -115,7 +118,7 @@ def risk_efficiency(st, folder, written):
             x, y = mc.values(v, "time_lost_s"), mc.values(v, "max_rai_gap")
             pts = [(a, b) for a, b in zip(x, y) if a is not None and b is not None]
             if pts:
-                ax.scatter(*zip(*pts), s=2, color=M.colour(v), alpha=0.25, linewidths=0)
+                ax.scatter(*zip(*pts), s=2, color=M.colour(v), alpha=0.25, linewidths=0, rasterized=True)
             sx, sy = st.summary[(v, "time_lost_s")]["mean"], st.summary[(v, "max_rai_gap")]["mean"]
             if sx is None or sy is None:
                 continue

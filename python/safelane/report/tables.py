@@ -24,6 +24,9 @@ def interval(iv, decimals):
     if iv is None:
         return "n/a"
     mark = DAGGER if iv.method == "percentile" else ""
+    values = (iv.estimate, iv.low, iv.high)
+    if any(x != 0 and abs(x) < 0.5 * 10.0 ** -decimals for x in values):  # one of them too small: all alike
+        return "{} [{}, {}]{}".format(*(f"{x:.1e}" for x in values), mark)
     return f"{number(iv.estimate, decimals)} [{number(iv.low, decimals)}, {number(iv.high, decimals)}]{mark}"
 
 
