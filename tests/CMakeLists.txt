@@ -40,7 +40,7 @@ endif()
 add_test(NAME report_statistics
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
 set_tests_properties(report_statistics PROPERTIES LABELS unit
-  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python")
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 
 # The results pages of docs/results/ are what `safelane report` makes of the result files
 # committed there: the report is made again and its tables and report.md compared, file by file.

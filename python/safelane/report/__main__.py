@@ -11,9 +11,14 @@ import os
 import shutil
 import sys
 
-from . import analysis, figures, results, tables
-from . import metrics as M
-from . import stats as S
+try:
+    from . import analysis, figures, results, tables
+    from . import metrics as M
+    from . import stats as S
+except ImportError as e:  # a Python without Debian's packages (scripts/install-deps.sh installs them)
+    print(f"safelane report: {e}: needs /usr/bin/python3 with python3-scipy, python3-statsmodels and "
+          "python3-matplotlib (scripts/install-deps.sh)", file=sys.stderr)
+    sys.exit(1)
 
 MARKER = ".safelane-report"
 
