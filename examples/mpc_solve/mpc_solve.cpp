@@ -4,7 +4,12 @@
 // constant-velocity extrapolation of their present state (any Predictor's output, a
 // VehicleTrack per obstacle, plugs in the same way). Prints the solve's status and statistics,
 // the first input to apply, and the planned path every 0.5 s with the Gipps gaps it keeps.
+// Then the same problem as a 10 Hz controller in real-time mode (MpcRealTimeOptions): every
+// solve stops at a 50 ms deadline, and what each step returned is its status and fallback.
+#include <algorithm>
 #include <cstdio>
+#include <map>
+#include <string>
 
 #include "safelane/control/scenarios.hpp"
 
@@ -36,5 +41,27 @@ int main() {
     }
     std::printf("\n");
   }
-  return IsSolved(st.status) || st.fallback != MpcFallback::kNone ? 0 : 1;
+
+  // Real-time mode: a solve still running at the deadline returns the best iterate that satisfies
+  // the dynamics and the hard constraints (fallback "deadline_iterate"), else the previous plan
+  // shifted by one stage, else braking in lane. Off by default, since what a solve returns then
+  // depends on the machine's speed; on a fast machine no step reaches the deadline.
+  MpcSettings real_time = sc.closed_loop_settings;
+  real_time.ipopt.max_wall_time_s = kNoWallClockLimit_s;
+  real_time.ipopt.real_time.enabled = true;
+  real_time.ipopt.real_time.deadline_s = 0.05;
+  constexpr int kSteps = 30;
+  const auto controller = MakeMpc(sc, real_time);
+  std::map<std::string, int> outcomes;
+  double slowest_ms = 0.0;
+  bool every_step_planned = true;
+  for (const ClosedLoopStep& step : RunClosedLoop(sc, *controller, kSteps, MpcStart::kWarm)) {
+    ++outcomes[std::string(ToString(step.stats.status)) + " / " + ToString(step.stats.fallback)];
+    slowest_ms = std::max(slowest_ms, 1e3 * step.stats.wall_time_s);
+    every_step_planned = every_step_planned && (IsSolved(step.stats.status) || step.stats.fallback != MpcFallback::kNone);
+  }
+  std::printf("real-time closed loop, %d steps, deadline %.0f ms: slowest solve %.1f ms\n", kSteps,
+              1e3 * real_time.ipopt.real_time.deadline_s, slowest_ms);
+  for (const auto& [outcome, count] : outcomes) std::printf("  %3d x %s (status / fallback)\n", count, outcome.c_str());
+  return (IsSolved(st.status) || st.fallback != MpcFallback::kNone) && every_step_planned ? 0 : 1;
 }

@@ -163,6 +163,34 @@ class MpcCore final : public NonlinearMpc::Impl {
                     const MpcReference& reference, const std::vector<VehicleTrack>& obstacles,
                     MpcStart start) override {
     const auto wall0 = std::chrono::steady_clock::now();
+    CheckArguments(x_init, u_prev);
+    MpcSolution sol;
+    SolveStats& st = sol.stats;
+    std::vector<VehicleTrack> kept;  // filled only when some obstacles are left out
+    const std::vector<VehicleTrack>& in_nlp = ObstaclesThatCanBind(t0_s, x_init, obstacles, kept, st);
+    PrepareProblem(in_nlp, st);
+    typename Problem::State x0 = x_init;
+    problem_->SetData(t0_s, x0, u_prev, reference, in_nlp);
+
+    std::ostringstream msg;
+    const Ipopt::ApplicationReturnStatus ret = RunAttempts(Attempts(start), wall0, st, msg);
+    RecordOutcome(ret, st);
+    const std::vector<double> plan = ChoosePlan(st, msg);
+    FillSolution(t0_s, plan, sol);
+    st.message = msg.str();
+    st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    st.solver_time_s = st.wall_time_s - st.eval_time_s;
+    return sol;
+  }
+
+ private:
+  /// One Ipopt run of a solve: from the shifted previous solution (with its multipliers or
+  /// without) or from the cold start.
+  struct Attempt {
+    bool warm, mult;
+  };
+
+  void CheckArguments(const Eigen::VectorXd& x_init, const ControlInput& u_prev) const {
     if (std::this_thread::get_id() != owner_)
       throw std::logic_error("NonlinearMpc::Solve: called from a thread other than the one that created it "
                              "(Ipopt is not thread-safe; run parallel work in processes)");
@@ -170,14 +198,14 @@ class MpcCore final : public NonlinearMpc::Impl {
     for (int i = 0; i < kNx; ++i) detail::RequireFinite(x_init(i), "mpc.x_init[" + std::to_string(i) + "]");
     detail::RequireFinite(u_prev.steering_rad, "mpc.u_prev.steering_rad");
     detail::RequireFinite(u_prev.accel_mps2, "mpc.u_prev.accel_mps2");
-    const MpcSettings& s = settings;
-    const int N = s.horizon_steps;
+  }
 
-    MpcSolution sol;
-    SolveStats& st = sol.stats;
-    // The obstacles whose constraints can bind (MpcSafetyOptions::omit_unreachable_obstacles);
-    // the tracks are copied only when some are left out.
-    std::vector<VehicleTrack> kept;
+  /// The obstacles whose constraints can bind (MpcSafetyOptions::omit_unreachable_obstacles):
+  /// `obstacles` itself, or the subset copied into `kept` when some are left out.
+  const std::vector<VehicleTrack>& ObstaclesThatCanBind(double t0_s, const Eigen::VectorXd& x_init,
+                                                         const std::vector<VehicleTrack>& obstacles,
+                                                         std::vector<VehicleTrack>& kept, SolveStats& st) const {
+    const MpcSettings& s = settings;
     const std::vector<VehicleTrack>* in_nlp = &obstacles;
     if (s.safety.omit_unreachable_obstacles) {
       const auto [min_y, max_y] = MpcYBounds(s, x_init(1));
@@ -191,69 +219,85 @@ class MpcCore final : public NonlinearMpc::Impl {
     }
     st.obstacles_in_nlp = static_cast<int>(in_nlp->size());
     st.obstacles_omitted = static_cast<int>(obstacles.size() - in_nlp->size());
-    std::vector<int> ids;
-    for (const VehicleTrack& tr : *in_nlp) ids.push_back(tr.id);
+    return *in_nlp;
+  }
 
-    const bool rebuild = !problem_ || problem_->n_obstacles() != static_cast<int>(in_nlp->size());
+  /// (Re)builds the NLP for a new obstacle count; drops the multipliers when the obstacles
+  /// (their ids, in order) changed.
+  void PrepareProblem(const std::vector<VehicleTrack>& in_nlp, SolveStats& st) {
+    std::vector<int> ids;
+    for (const VehicleTrack& tr : in_nlp) ids.push_back(tr.id);
+    const bool rebuild = !problem_ || problem_->n_obstacles() != static_cast<int>(in_nlp.size());
     if (rebuild) {
-      problem_ = std::make_shared<Problem>(model_, s, static_cast<int>(in_nlp->size()));
+      problem_ = std::make_shared<Problem>(model_, settings, static_cast<int>(in_nlp.size()));
       tnlp_ = new Tnlp(problem_);
       reoptimize_ok_ = false;
     }
     // Multipliers carry over only to the same obstacles in the same order (the slack and
     // keep-out rows are per obstacle); the primal start needs only the states and inputs.
     if (ids != prev_ids_) has_multipliers_ = false;
-    prev_ids_ = ids;
+    prev_ids_ = std::move(ids);
     st.rebuilt = rebuild;
-    Problem& p = *problem_;
-    Tnlp& tnlp = *tnlp_;
-    typename Problem::State x0 = x_init;
-    p.SetData(t0_s, x0, u_prev, reference, *in_nlp);
+  }
 
-    // Attempts: with a previous solution, first the shifted primal-dual point (if enabled; a
-    // limited number of iterations, since near newly active constraints it can wander off),
-    // then the shifted primal point alone; otherwise (or when asked) the cold start.
-    struct Attempt {
-      bool warm, mult;
-    };
+  /// With a previous solution, first the shifted primal-dual point (if enabled; a limited
+  /// number of iterations, since near newly active constraints it can wander off), then the
+  /// shifted primal point alone; otherwise (or when asked) the cold start. ShiftedStart reads
+  /// only the states and inputs of the previous solution (their layout does not depend on the
+  /// obstacles) and sets the slacks from the new constraints.
+  std::vector<Attempt> Attempts(MpcStart start) const {
     std::vector<Attempt> attempts;
-    // ShiftedStart reads only the states and inputs of the previous solution (their layout does
-    // not depend on the obstacles) and sets the slacks from the new constraints.
-    const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) >= p.n_base();
-    if (can_warm && s.ipopt.warm_start_multipliers && has_multipliers_) attempts.push_back({true, true});
+    const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) >= problem_->n_base();
+    if (can_warm && settings.ipopt.warm_start_multipliers && has_multipliers_) attempts.push_back({true, true});
     if (can_warm) attempts.push_back({true, false});
     if (!can_warm) attempts.push_back({false, false});
+    return attempts;
+  }
 
-    std::ostringstream msg;
+  /// The starting point of an attempt and the options that differ between attempts.
+  void PrepareAttempt(const Attempt& at) {
+    const MpcSettings& s = settings;
+    Problem& p = *problem_;
+    Tnlp& tnlp = *tnlp_;
+    if (at.warm)
+      p.ShiftedStart(prev_.data(), tnlp.x0.data());
+    else
+      p.ColdStart(tnlp.x0.data());
+    tnlp.init_multipliers = at.mult;
+    if (at.mult) {
+      p.ShiftVariableVector(prev_zl_.data(), tnlp.z_l0.data());
+      p.ShiftVariableVector(prev_zu_.data(), tnlp.z_u0.data());
+      p.ShiftConstraintVector(prev_lambda_.data(), tnlp.lambda0.data());
+    }
+    if (s.ipopt.warm_start_multipliers) {
+      // Options that differ between the attempts, set every time.
+      Ipopt::IpoptApplication& app = *app_;
+      SetString(app, "warm_start_init_point", at.mult ? "yes" : "no");
+      SetNumeric(app, "mu_init", at.mult ? s.ipopt.warm_start_mu_init : s.ipopt.mu_init);
+      SetInteger(app, "max_iter", at.mult ? std::min(s.ipopt.max_iter, s.ipopt.warm_start_max_iter) : s.ipopt.max_iter);
+      if (at.mult) {
+        SetNumeric(app, "warm_start_bound_push", s.ipopt.warm_start_bound_push);
+        SetNumeric(app, "warm_start_bound_frac", s.ipopt.warm_start_bound_frac);
+        SetNumeric(app, "warm_start_mult_bound_push", s.ipopt.warm_start_mult_bound_push);
+        SetNumeric(app, "warm_start_slack_bound_push", s.ipopt.warm_start_slack_bound_push);
+        SetNumeric(app, "warm_start_slack_bound_frac", s.ipopt.warm_start_slack_bound_frac);
+      }
+    }
+  }
+
+  /// Runs the attempts in order until one converges or the deadline passes; the iterations,
+  /// evaluation time and what happened are added to `st` and `msg`. Returns the last status.
+  Ipopt::ApplicationReturnStatus RunAttempts(const std::vector<Attempt>& attempts,
+                                             std::chrono::steady_clock::time_point wall0, SolveStats& st,
+                                             std::ostringstream& msg) {
+    Tnlp& tnlp = *tnlp_;
     Ipopt::ApplicationReturnStatus ret = Ipopt::Internal_Error;
-    tnlp.SetDeadline(wall0, s.ipopt.max_wall_time_s);
-    double eval_total = 0.0;
+    const MpcRealTimeOptions& rt = settings.ipopt.real_time;
+    tnlp.SetDeadline(wall0, rt.enabled ? std::min(settings.ipopt.max_wall_time_s, rt.deadline_s) : settings.ipopt.max_wall_time_s);
+    tnlp.KeepFeasibleIterates(rt.enabled, rt.max_violation);
     for (std::size_t a = 0; a < attempts.size(); ++a) {
       const Attempt at = attempts[a];
-      if (at.warm)
-        p.ShiftedStart(prev_.data(), tnlp.x0.data());
-      else
-        p.ColdStart(tnlp.x0.data());
-      tnlp.init_multipliers = at.mult;
-      if (at.mult) {
-        p.ShiftVariableVector(prev_zl_.data(), tnlp.z_l0.data());
-        p.ShiftVariableVector(prev_zu_.data(), tnlp.z_u0.data());
-        p.ShiftConstraintVector(prev_lambda_.data(), tnlp.lambda0.data());
-      }
-      if (s.ipopt.warm_start_multipliers) {
-        // Options that differ between the attempts, set every time.
-        Ipopt::IpoptApplication& app = *app_;
-        SetString(app, "warm_start_init_point", at.mult ? "yes" : "no");
-        SetNumeric(app, "mu_init", at.mult ? s.ipopt.warm_start_mu_init : s.ipopt.mu_init);
-        SetInteger(app, "max_iter", at.mult ? std::min(s.ipopt.max_iter, s.ipopt.warm_start_max_iter) : s.ipopt.max_iter);
-        if (at.mult) {
-          SetNumeric(app, "warm_start_bound_push", s.ipopt.warm_start_bound_push);
-          SetNumeric(app, "warm_start_bound_frac", s.ipopt.warm_start_bound_frac);
-          SetNumeric(app, "warm_start_mult_bound_push", s.ipopt.warm_start_mult_bound_push);
-          SetNumeric(app, "warm_start_slack_bound_push", s.ipopt.warm_start_slack_bound_push);
-          SetNumeric(app, "warm_start_slack_bound_frac", s.ipopt.warm_start_slack_bound_frac);
-        }
-      }
+      PrepareAttempt(at);
       tnlp.ResetAccounting();
       try {
         const IpoptClockScope cheap_task_timers;  // ipopt_clock.hpp
@@ -262,7 +306,7 @@ class MpcCore final : public NonlinearMpc::Impl {
         ret = Ipopt::Internal_Error;  // Ipopt catches its own; this is belt and braces
       }
       reoptimize_ok_ = ret > Ipopt::Invalid_Problem_Definition && ret != Ipopt::Invalid_Option;
-      eval_total += tnlp.eval_time_s;
+      st.eval_time_s += tnlp.eval_time_s;
       int iters = 0;
       if (Ipopt::IsValid(app_->Statistics())) iters = app_->Statistics()->IterationCount();
       st.iterations += iters;
@@ -276,20 +320,33 @@ class MpcCore final : public NonlinearMpc::Impl {
       const bool ok = ret == Ipopt::Solve_Succeeded || ret == Ipopt::Solved_To_Acceptable_Level;
       if (ok || tnlp.deadline_hit) break;
     }
+    return ret;
+  }
+
+  /// Status, objective and violations of Ipopt's final iterate.
+  void RecordOutcome(Ipopt::ApplicationReturnStatus ret, SolveStats& st) {
+    Problem& p = *problem_;
+    const Tnlp& tnlp = *tnlp_;
     st.ipopt_status = static_cast<int>(ret);
     st.ipopt_status_name = IpoptStatusName(ret);
     st.status = MapIpoptStatus(ret);
     if (ret == Ipopt::User_Requested_Stop && tnlp.deadline_hit) st.status = MpcStatus::kTimeLimit;
-    st.eval_time_s = eval_total;
-    const bool have_iterate = tnlp.finalized && static_cast<int>(tnlp.x.size()) == p.n();
-    if (have_iterate) {
+    if (HaveIterate()) {
       st.cost = tnlp.objective;
       st.max_constraint_violation = p.MaxHardViolation(tnlp.x.data());
       st.max_safety_violation = p.MaxSafetyViolation(tnlp.x.data());
     }
+  }
+  bool HaveIterate() const { return tnlp_->finalized && static_cast<int>(tnlp_->x.size()) == problem_->n(); }
 
-    sol.times_s.resize(N + 1);
-    for (int k = 0; k <= N; ++k) sol.times_s(k) = t0_s + k * s.step_s;
+  /// The plan to return: Ipopt's solution, else a fallback (MpcFallback); sets the next warm
+  /// start and the plan a later fallback may shift.
+  std::vector<double> ChoosePlan(SolveStats& st, std::ostringstream& msg) {
+    const MpcSettings& s = settings;
+    Problem& p = *problem_;
+    const Tnlp& tnlp = *tnlp_;
+    const int N = s.horizon_steps;
+    const bool have_iterate = HaveIterate();
     std::vector<double> plan;
     if (IsSolved(st.status) && have_iterate) {
       plan = tnlp.x;
@@ -300,39 +357,64 @@ class MpcCore final : public NonlinearMpc::Impl {
       prev_lambda_ = tnlp.lambda;
       has_prev_ = has_plan_ = has_multipliers_ = true;
       fallback_shifts_ = 0;
-    } else {
-      if (has_plan_ && static_cast<int>(plan_.size()) >= p.n_base() && fallback_shifts_ < std::min(s.max_shifted_plan_fallbacks, N - 1)) {
-        plan.assign(p.n(), 0.0);
-        p.ShiftedStart(plan_.data(), plan.data());
-        plan_ = plan;
-        ++fallback_shifts_;
-        st.fallback = MpcFallback::kShiftedPlan;
-        msg << "; fallback: previous plan shifted by one stage (" << fallback_shifts_ << " in a row)";
-      } else {
-        plan.assign(p.n(), 0.0);
-        BrakeInLane(p, plan);
-        has_plan_ = false;
-        fallback_shifts_ = 0;
-        st.fallback = MpcFallback::kBrakeInLane;
-        msg << "; fallback: braking in lane at " << s.fallback_decel_mps2 << " m/s^2";
-      }
-      // The next warm start: after an iteration or time limit, Ipopt's last iterate (the next
-      // solve continues the interrupted one instead of starting over and running out again);
-      // after any other failure, the fallback plan, or a cold start after braking.
-      const bool limited = st.status == MpcStatus::kIterationLimit || st.status == MpcStatus::kTimeLimit;
-      if (limited && have_iterate) {
-        prev_ = tnlp.x;
-        has_prev_ = true;
-      } else {
-        prev_ = plan;
-        has_prev_ = st.fallback == MpcFallback::kShiftedPlan;
-      }
-      has_multipliers_ = false;
+      return plan;
     }
-    if (st.fallback != MpcFallback::kNone) {
+    if (s.ipopt.real_time.enabled && tnlp.deadline_hit && tnlp.has_feasible) {
+      // Real-time mode: the best iterate that satisfied the dynamics and the hard constraints is a
+      // plan from the present state; the next solve continues from Ipopt's last iterate.
+      plan = tnlp.feasible_x;
+      plan_ = plan;
+      has_plan_ = true;
+      fallback_shifts_ = 0;
+      st.fallback = MpcFallback::kDeadlineIterate;
+      st.cost = tnlp.feasible_objective;
+      msg << "; deadline of " << s.ipopt.real_time.deadline_s << " s: best feasible iterate (of "
+          << tnlp.feasible_iterations << ", violation " << tnlp.feasible_violation << ")";
+      prev_ = have_iterate ? tnlp.x : plan;
+      has_prev_ = true;
+      has_multipliers_ = false;
       st.max_constraint_violation = p.MaxHardViolation(plan.data());
       st.max_safety_violation = p.MaxSafetyViolation(plan.data());
+      return plan;
     }
+    if (has_plan_ && static_cast<int>(plan_.size()) >= p.n_base() && fallback_shifts_ < std::min(s.max_shifted_plan_fallbacks, N - 1)) {
+      plan.assign(p.n(), 0.0);
+      p.ShiftedStart(plan_.data(), plan.data());
+      plan_ = plan;
+      ++fallback_shifts_;
+      st.fallback = MpcFallback::kShiftedPlan;
+      msg << "; fallback: previous plan shifted by one stage (" << fallback_shifts_ << " in a row)";
+    } else {
+      plan.assign(p.n(), 0.0);
+      BrakeInLane(p, plan);
+      has_plan_ = false;
+      fallback_shifts_ = 0;
+      st.fallback = MpcFallback::kBrakeInLane;
+      msg << "; fallback: braking in lane at " << s.fallback_decel_mps2 << " m/s^2";
+    }
+    // The next warm start: after an iteration or time limit, Ipopt's last iterate (the next
+    // solve continues the interrupted one instead of starting over and running out again);
+    // after any other failure, the fallback plan, or a cold start after braking.
+    const bool limited = st.status == MpcStatus::kIterationLimit || st.status == MpcStatus::kTimeLimit;
+    if (limited && have_iterate) {
+      prev_ = tnlp.x;
+      has_prev_ = true;
+    } else {
+      prev_ = plan;
+      has_prev_ = st.fallback == MpcFallback::kShiftedPlan;
+    }
+    has_multipliers_ = false;
+    st.max_constraint_violation = p.MaxHardViolation(plan.data());
+    st.max_safety_violation = p.MaxSafetyViolation(plan.data());
+    return plan;
+  }
+
+  /// Times, states, inputs and first input of the returned plan.
+  void FillSolution(double t0_s, const std::vector<double>& plan, MpcSolution& sol) const {
+    const MpcSettings& s = settings;
+    const int N = s.horizon_steps;
+    sol.times_s.resize(N + 1);
+    for (int k = 0; k <= N; ++k) sol.times_s(k) = t0_s + k * s.step_s;
     sol.states.resize(N + 1, kNx);
     sol.inputs.resize(N, 2);
     for (int k = 0; k <= N; ++k)
@@ -341,13 +423,8 @@ class MpcCore final : public NonlinearMpc::Impl {
       for (int j = 0; j < 2; ++j) sol.inputs(k, j) = plan[Problem::InputIndex(k, j)];
     sol.first_input.steering_rad = sol.inputs(0, 0);
     sol.first_input.accel_mps2 = sol.inputs(0, 1);
-    st.message = msg.str();
-    st.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    st.solver_time_s = st.wall_time_s - st.eval_time_s;
-    return sol;
   }
 
- private:
   // Braking in lane. The road runs along X (as the Y bounds assume), so the steering brings the
   // heading back to 0 and holds the centre at its lateral position clamped into the Y bounds: a
   // car that braked with its steering at 0 kept any heading it had and could stop outside the
@@ -471,6 +548,7 @@ const char* ToString(MpcFallback f) {
     case MpcFallback::kNone: return "none";
     case MpcFallback::kShiftedPlan: return "shifted_plan";
     case MpcFallback::kBrakeInLane: return "brake_in_lane";
+    case MpcFallback::kDeadlineIterate: return "deadline_iterate";
   }
   return "unknown";
 }

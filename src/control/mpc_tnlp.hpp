@@ -2,7 +2,11 @@
 // The Ipopt adapter (private): an Ipopt::TNLP that forwards to MpcProblem, times every
 // callback, and never lets an exception cross into Ipopt (a throwing callback returns false,
 // which Ipopt reports as an evaluation error, and the message is kept).
+#include <IpIpoptCalculatedQuantities.hpp>
+#include <IpIpoptData.hpp>
+#include <IpOrigIpoptNLP.hpp>
 #include <IpTNLP.hpp>
+#include <IpTNLPAdapter.hpp>
 #include <algorithm>
 #include <chrono>
 #include <memory>
@@ -49,10 +53,30 @@ class MpcTnlp : public Ipopt::TNLP {
   }
   bool deadline_hit = false;
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+  /// Real-time mode (IpoptSettings::real_time): from now on, keep the iterate of the regular
+  /// (not restoration) phase with the lowest objective among those whose unscaled constraint
+  /// violation (dynamics, x_0, rate and lateral-acceleration rows, keep-out rows with their
+  /// slacks; the bounds hold at every interior-point iterate) is at most `max_violation`.
+  /// Ipopt 3.11's intermediate callback receives no iterate; it is read from Ipopt's data
+  /// through the TNLP adapter. Kept across the attempts of one solve (they solve one NLP).
+  void KeepFeasibleIterates(bool on, double max_violation) {
+    keep_feasible_ = on;
+    feasible_max_violation_ = max_violation;
+    has_feasible = false;
+    feasible_iterations = 0;
+  }
+  bool has_feasible = false;
+  std::vector<double> feasible_x;   ///< the kept iterate (TNLP order)
+  double feasible_objective = 0.0;
+  double feasible_violation = 0.0;
+  int feasible_iterations = 0;      ///< feasible iterates seen in this solve
+
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                             Ipopt::Index ls_trials, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                             Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     p_->NoteLineSearchTrials(ls_trials);
+    if (keep_feasible_ && mode == Ipopt::RegularMode) Guard([&] { KeepIfFeasible(ip_data, ip_cq); });
     if (std::chrono::steady_clock::now() > deadline_) {
       deadline_hit = true;
       return false;
@@ -131,6 +155,25 @@ class MpcTnlp : public Ipopt::TNLP {
   }
 
  private:
+  void KeepIfFeasible(const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) {
+    if (ip_data == nullptr || ip_cq == nullptr || !Ipopt::IsValid(ip_data->curr())) return;
+    auto* orig = dynamic_cast<Ipopt::OrigIpoptNLP*>(Ipopt::GetRawPtr(ip_cq->GetIpoptNLP()));
+    if (orig == nullptr) return;  // the restoration phase's problem
+    auto* adapter = dynamic_cast<Ipopt::TNLPAdapter*>(Ipopt::GetRawPtr(orig->nlp()));
+    if (adapter == nullptr) return;
+    const double violation = ip_cq->unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX);
+    if (!(violation <= feasible_max_violation_)) return;
+    ++feasible_iterations;
+    const double f = ip_cq->unscaled_curr_f();
+    if (has_feasible && !(f < feasible_objective)) return;
+    const Ipopt::SmartPtr<const Ipopt::Vector> x = orig->NLP_scaling()->unapply_vector_scaling_x(ip_data->curr()->x());
+    feasible_x.assign(p_->n(), 0.0);
+    adapter->ResortX(*x, feasible_x.data());
+    feasible_objective = f;
+    feasible_violation = violation;
+    has_feasible = true;
+  }
+
   template <typename F>
   bool Guard(F&& f) {
     try {
@@ -155,6 +198,8 @@ class MpcTnlp : public Ipopt::TNLP {
 
   std::shared_ptr<Problem> p_;
   std::chrono::steady_clock::time_point deadline_ = std::chrono::steady_clock::time_point::max();
+  bool keep_feasible_ = false;
+  double feasible_max_violation_ = 0.0;
 };
 
 }  // namespace safelane::control_internal

@@ -32,6 +32,11 @@ void MpcSafetyOptions::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(quadratic_penalty, prefix + ".quadratic_penalty");
 }
 
+void MpcRealTimeOptions::Validate(const std::string& prefix) const {
+  detail::RequireInRange(deadline_s, 1e-9, 10.0, prefix + ".deadline_s");
+  detail::RequirePositive(max_violation, prefix + ".max_violation");
+}
+
 void IpoptSettings::Validate(const std::string& prefix) const {
   detail::RequirePositive(tol, prefix + ".tol");
   detail::RequirePositive(acceptable_tol, prefix + ".acceptable_tol");
@@ -56,9 +61,10 @@ void IpoptSettings::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".mumps_pivot_order", "must be in [0, 7] (MUMPS ICNTL(7))");
   if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");
   detail::RequireNonNegative(constr_mult_init_max, prefix + ".constr_mult_init_max");
+  real_time.Validate(prefix + ".real_time");
 }
 bool IpoptSettings::DependsOnWallClock() const {
-  if (max_wall_time_s < kNoWallClockLimit_s) return true;
+  if (max_wall_time_s < kNoWallClockLimit_s || real_time.enabled) return true;
   for (const auto& [name, value] : numeric_options)
     if (name == "max_cpu_time" && value < kNoWallClockLimit_s) return true;
   for (const auto& [name, value] : integer_options)  // "--ipopt max_cpu_time=1" parses as an integer

@@ -260,6 +260,12 @@ void Fields(V& v, Ref<V, MpcSafetyOptions> s) {
   v("quadratic_penalty", s.quadratic_penalty);
 }
 template <typename V>
+void Fields(V& v, Ref<V, MpcRealTimeOptions> s) {
+  v("enabled", s.enabled);
+  v("deadline_s", s.deadline_s);
+  v("max_violation", s.max_violation);
+}
+template <typename V>
 void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("tol", s.tol);
   v("acceptable_tol", s.acceptable_tol);
@@ -282,6 +288,7 @@ void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("warm_start_slack_bound_frac", s.warm_start_slack_bound_frac);
   v("warm_start_mu_init", s.warm_start_mu_init);
   v("warm_start_max_iter", s.warm_start_max_iter);
+  v("real_time", s.real_time);
   v("string_options", s.string_options);
   v("numeric_options", s.numeric_options);
   v("integer_options", s.integer_options);

@@ -8,7 +8,7 @@ safelane_add_test(test_ipopt_clock LABEL integration
   SOURCES test_ipopt_clock.cpp
   DEPS safelane::control)
 safelane_add_test(test_control_ipopt LABEL integration
-  SOURCES test_mpc_ipopt.cpp
+  SOURCES test_mpc_ipopt.cpp test_mpc_real_time.cpp
   DEPS safelane::control PkgConfig::IPOPT)
 
 # `safelane benchmark nmpc` runs and writes its JSON (a few solves only: a smoke test).
@@ -22,4 +22,8 @@ if(TARGET safelane_cli)
     COMMAND ${CMAKE_COMMAND} -DSAFELANE=$<TARGET_FILE:safelane_cli> -DWORK_DIR=${PROJECT_BINARY_DIR}/nmpc-wall-clock
             -P ${CMAKE_CURRENT_SOURCE_DIR}/nmpc_wall_clock.cmake)
   set_tests_properties(cli:benchmark_nmpc_wall_clock PROPERTIES LABELS integration TIMEOUT 300)
+  # The real-time example configuration (docs/mpc.md, "Real-time mode") is one the closed loop accepts.
+  add_test(NAME cli:real_time_example_config
+    COMMAND safelane_cli config --check ${PROJECT_SOURCE_DIR}/examples/configs/real-time.json)
+  set_tests_properties(cli:real_time_example_config PROPERTIES LABELS unit TIMEOUT 60)
 endif()

@@ -98,6 +98,25 @@ inline constexpr double kNoWallClockLimit_s = 1e6;
 /// within the 0.1 s control period, with room for the rest of a control step.
 inline constexpr double kControllerWallClockLimit_s = 0.08;
 
+/// Real-time mode (docs/mpc.md, "Real-time mode"): every solve stops at a deadline inside the
+/// control period, and a solve stopped by it still returns Ipopt's best iterate when one satisfies
+/// the dynamics and the hard constraints (MpcFallback::kDeadlineIterate), else the previous plan
+/// shifted by one stage, else the braking fallback. Off by default: what a solve returns then
+/// depends on the machine's speed (IpoptSettings::DependsOnWallClock), and the comparison's results
+/// must not.
+struct MpcRealTimeOptions {
+  bool enabled = false;
+  /// Wall-clock budget of one Solve call, from its start (Ipopt stops at the first iteration that
+  /// ends after it; an iteration takes 0.2-4 ms on the toolkit's problems). Half the 0.1 s control
+  /// period leaves the other half for prediction, decision and the rest of the step (project choice).
+  double deadline_s = 0.05;
+  /// An iterate is usable when its largest unscaled constraint violation (dynamics, x_0, steering
+  /// rate, lateral acceleration, keep-out rows with their slacks) is at most this; the bounds hold
+  /// at every interior-point iterate. The closed loop's acceptable_constr_viol_tol.
+  double max_violation = 1e-4;
+  void Validate(const std::string& prefix = "real_time") const;
+};
+
 /// The Ipopt options that matter; everything else stays at Ipopt's defaults.
 struct IpoptSettings {
   double tol = 1e-6;                    ///< Ipopt's tol (the reference problem's)
@@ -142,14 +161,16 @@ struct IpoptSettings {
   /// Iteration budget of the primal-dual warm attempt; when it fails, the same solve retries
   /// from the shifted primal point alone with max_iter.
   int warm_start_max_iter = 10;
+  /// Real-time mode (off by default): a deadline on every solve and the best usable iterate at it.
+  MpcRealTimeOptions real_time;
   /// Any further options, applied last (e.g. {"derivative_test", "second-order"}).
   std::vector<std::pair<std::string, std::string>> string_options;
   std::vector<std::pair<std::string, double>> numeric_options;
   std::vector<std::pair<std::string, int>> integer_options;
   void Validate(const std::string& prefix = "ipopt") const;
   /// Whether a solve's outcome (iterations, status, solution) can depend on how fast the machine
-  /// runs: a wall-clock limit below kNoWallClockLimit_s, or Ipopt's own max_cpu_time below it
-  /// among the extra options. Results made with such settings are not reproducible bit for bit.
+  /// runs: a wall-clock limit below kNoWallClockLimit_s, real-time mode, or Ipopt's own
+  /// max_cpu_time below kNoWallClockLimit_s among the extra options. Results made with such settings are not reproducible bit for bit.
   bool DependsOnWallClock() const;
   /// Ipopt's own defaults for mumps_pivot_order, min_refinement_steps, constr_mult_init_max.
   void UseIpoptDefaults();
@@ -217,6 +238,9 @@ enum class MpcFallback {
   kNone,          ///< the returned plan is Ipopt's solution
   kShiftedPlan,   ///< the previous plan shifted by one stage (solve failed)
   kBrakeInLane,   ///< braking at fallback_decel_mps2, steering the heading back along the road (solve failed, no plan left)
+  /// Real-time mode: the solve reached its deadline unconverged; the plan is the iterate with the
+  /// lowest objective among those that satisfied the dynamics and hard constraints (MpcRealTimeOptions)
+  kDeadlineIterate,
 };
 const char* ToString(MpcFallback f);
 
