@@ -126,6 +126,25 @@ MpcSettings MpcSettings::ReferenceClosedLoop() {
   // solve at Ipopt's 8 iterations.
   s.ipopt.warm_start_multipliers = true;
   s.ipopt.warm_start_mu_init = 1e-5;
+  // The primal-dual attempt's budget: 15 iterations instead of 10. Where the keep-out
+  // constraints are active (t = 4.2-4.3 s and 7.9-9.9 s of the benchmark's closed loop) the
+  // attempt at mu = 1e-5 takes short steps (the fraction-to-the-boundary rule near the active
+  // rows) and was 1-3 iterations short of converging at its 10th; the primal retry then started
+  // over from mu = 0.1 (8-14 more, 18-24 in all). With 15 it converges in 11-15 in all but 4 of
+  // the 100 steps: 632 iterations instead of 780, p90 13 instead of 23, median 6 either way.
+  // 13, 14, 16-18 give the same p90; 20 and more let the attempt wander in some steps, after which
+  // the retry took up to 185 iterations (docs/mpc.md, "Real-time tails").
+  s.ipopt.warm_start_max_iter = 15;
+  // With that budget, pushes of 1e-4 off the bounds (variables, multipliers, the inequality
+  // rows' slacks; IpoptSettings' default 1e-6, which the default problem keeps: 291 warm
+  // iterations against 333 with 1e-4) give the attempt room for longer steps: 610 iterations
+  // instead of 632, p90 11 instead of 13, p99 25 instead of 28, median 6 either way (steps
+  // that took 1 iteration take 2); 3e-5 and 3e-4-1e-3 give p90 11-12, p99 25-28.
+  s.ipopt.warm_start_bound_push = 1e-4;
+  s.ipopt.warm_start_bound_frac = 1e-4;
+  s.ipopt.warm_start_mult_bound_push = 1e-4;
+  s.ipopt.warm_start_slack_bound_push = 1e-4;
+  s.ipopt.warm_start_slack_bound_frac = 1e-4;
   return s;
 }
 
