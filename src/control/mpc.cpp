@@ -173,7 +173,7 @@ class MpcCore final : public NonlinearMpc::Impl {
     problem_->SetData(t0_s, x0, u_prev, reference, in_nlp);
 
     std::ostringstream msg;
-    const Ipopt::ApplicationReturnStatus ret = RunAttempts(Attempts(start), wall0, st, msg);
+    const Ipopt::ApplicationReturnStatus ret = RunAttempts(Attempts(start, msg), wall0, st, msg);
     RecordOutcome(ret, st);
     const std::vector<double> plan = ChoosePlan(st, msg);
     FillSolution(t0_s, plan, sol);
@@ -245,10 +245,22 @@ class MpcCore final : public NonlinearMpc::Impl {
   /// shifted primal point alone; otherwise (or when asked) the cold start. ShiftedStart reads
   /// only the states and inputs of the previous solution (their layout does not depend on the
   /// obstacles) and sets the slacks from the new constraints.
-  std::vector<Attempt> Attempts(MpcStart start) const {
+  std::vector<Attempt> Attempts(MpcStart start, std::ostringstream& msg) {
     std::vector<Attempt> attempts;
     const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) >= problem_->n_base();
-    if (can_warm && settings.ipopt.warm_start_multipliers && has_multipliers_) attempts.push_back({true, true});
+    bool primal_dual = can_warm && settings.ipopt.warm_start_multipliers && has_multipliers_;
+    const double max_start_violation = settings.ipopt.warm_start_primal_above_violation;
+    if (primal_dual && max_start_violation < kMpcInfinity) {
+      // IpoptSettings::warm_start_primal_above_violation
+      std::vector<double> w(problem_->n());
+      problem_->ShiftedStart(prev_.data(), w.data());
+      const double violation = problem_->MaxHardViolation(w.data());
+      if (violation > max_start_violation) {
+        primal_dual = false;
+        msg << "shifted start off the hard constraints by " << violation << ": no primal-dual attempt; ";
+      }
+    }
+    if (primal_dual) attempts.push_back({true, true});
     if (can_warm) attempts.push_back({true, false});
     if (!can_warm) attempts.push_back({false, false});
     return attempts;

@@ -57,6 +57,8 @@ void IpoptSettings::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".warm_start_slack_bound_frac", "must be in (0, 0.5] (Ipopt's range)");
   detail::RequirePositive(warm_start_mu_init, prefix + ".warm_start_mu_init");
   if (warm_start_max_iter < 1) throw InvalidParameter(prefix + ".warm_start_max_iter", "must be >= 1");
+  if (!(warm_start_primal_above_violation > 0.0))
+    throw InvalidParameter(prefix + ".warm_start_primal_above_violation", "must be > 0 (inf: always try the primal-dual start)");
   if (mumps_pivot_order < 0 || mumps_pivot_order > 7)
     throw InvalidParameter(prefix + ".mumps_pivot_order", "must be in [0, 7] (MUMPS ICNTL(7))");
   if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");
@@ -145,6 +147,12 @@ MpcSettings MpcSettings::ReferenceClosedLoop() {
   s.ipopt.warm_start_mult_bound_push = 1e-4;
   s.ipopt.warm_start_slack_bound_push = 1e-4;
   s.ipopt.warm_start_slack_bound_frac = 1e-4;
+  // Where the shifted plan breaks a keep-out ellipse that has just entered the horizon (t = 4.3
+  // and 4.4 s: violation about 0.1; every other step's shifted start is feasible to 1e-8), the
+  // primal-dual attempt backtracked through its 15 iterations before the primal retry took 10:
+  // starting primal there takes 10 and 9. 598 iterations instead of 610, p99 and max 14 instead
+  // of 25; 1e-3 and 1e-4 also skip steps where the attempt would have succeeded (629, 642).
+  s.ipopt.warm_start_primal_above_violation = 1e-2;
   return s;
 }
 

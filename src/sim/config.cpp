@@ -288,6 +288,7 @@ void Fields(V& v, Ref<V, IpoptSettings> s) {
   v("warm_start_slack_bound_frac", s.warm_start_slack_bound_frac);
   v("warm_start_mu_init", s.warm_start_mu_init);
   v("warm_start_max_iter", s.warm_start_max_iter);
+  v("warm_start_primal_above_violation", s.warm_start_primal_above_violation);
   v("real_time", s.real_time);
   v("string_options", s.string_options);
   v("numeric_options", s.numeric_options);

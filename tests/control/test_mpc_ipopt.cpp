@@ -588,3 +588,37 @@ TEST_CASE("IpoptSettings::DependsOnWallClock: a wall-clock limit or Ipopt's max_
   s.numeric_options.emplace_back("max_cpu_time", kNoWallClockLimit_s);  // Ipopt's default: no limit
   CHECK_FALSE(s.DependsOnWallClock());
 }
+
+TEST_CASE("warm_start_primal_above_violation: a shifted start that breaks a hard row is warm-started primal", "[integration][control]") {
+  const MpcScenario sc = NmpcReferenceScenario();
+  const auto run = [&](double threshold) {
+    MpcSettings s = sc.closed_loop_settings;
+    s.ipopt.warm_start_primal_above_violation = threshold;
+    auto mpc = MakeMpc(sc, s);
+    const MpcSolution ok = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+    REQUIRE(IsSolved(ok.stats.status));
+    // A vehicle right where the plan puts the ego at stage 1: the shifted start is inside its
+    // hard keep-out ellipse (violation of order 1).
+    const Eigen::VectorXd x1 = ok.states.row(1).transpose();
+    std::vector<VehicleTrack> blocked = sc.obstacles;
+    blocked[2] = ConstantSpeedTrack(3, x1(0) - 25.0 * 0.1 + 2.5, x1(1), 25.0);
+    return mpc->Solve(sc.t0_s + 0.1, x1, ControlInput{ok.inputs(0, 0), ok.inputs(0, 1)}, *sc.reference, blocked,
+                      MpcStart::kWarm);
+  };
+  const MpcSolution always_tried = run(kMpcInfinity);
+  INFO(always_tried.stats.message);
+  CHECK(always_tried.stats.attempts == 2);  // the primal-dual attempt, then the primal retry
+  const MpcSolution skipped = run(1e-2);
+  INFO(skipped.stats.message);
+  CHECK(skipped.stats.attempts == 1);
+  CHECK(skipped.stats.warm_started);
+  CHECK_FALSE(skipped.stats.multipliers_warm_started);
+  CHECK(skipped.stats.message.find("no primal-dual attempt") != std::string::npos);
+  // Below the threshold nothing changes: the reference closed loop's ordinary steps keep the
+  // primal-dual start (the shifted optimum is feasible to rounding).
+  MpcSettings s = sc.closed_loop_settings;
+  s.ipopt.warm_start_primal_above_violation = 1e-2;
+  auto mpc = MakeMpc(sc, s);
+  const std::vector<ClosedLoopStep> loop = RunClosedLoop(sc, *mpc, 5, MpcStart::kWarm);
+  for (std::size_t k = 1; k < loop.size(); ++k) CHECK(loop[k].stats.multipliers_warm_started);
+}

@@ -161,6 +161,12 @@ struct IpoptSettings {
   /// Iteration budget of the primal-dual warm attempt; when it fails, the same solve retries
   /// from the shifted primal point alone with max_iter.
   int warm_start_max_iter = 10;
+  /// The primal-dual attempt is left out, and the warm start is primal, when the shifted start
+  /// violates the hard constraints (dynamics, bounds, rate and lateral-acceleration rows, and the
+  /// keep-out rows when they are hard) by more than this: a row that the shifted plan breaks has
+  /// no multiplier worth keeping, and the attempt then backtracks until its budget runs out
+  /// (docs/mpc.md, "Real-time tails"). Infinity: always tried.
+  double warm_start_primal_above_violation = std::numeric_limits<double>::infinity();
   /// Real-time mode (off by default): a deadline on every solve and the best usable iterate at it.
   MpcRealTimeOptions real_time;
   /// Any further options, applied last (e.g. {"derivative_test", "second-order"}).
