@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -264,4 +265,29 @@ TEST_CASE("a car following a truck rests at the safe distance instead of pressin
   CHECK(pressing_iterations >= 4);
   CHECK(resting_iterations <= 2);
   CHECK(resting_gap >= pressing_gap);
+}
+
+TEST_CASE("real-time mode: every step the deadline stops is recorded with its status and fallback", "[integration][closed_loop]") {
+  // A deadline every solve misses (Ipopt's iteration 0 ends after it): each step returns a
+  // deadline iterate, a shifted plan or the braking fallback, and says which.
+  constexpr double kAlwaysLate_s = 1e-9;
+  ComparisonOptions o = Options();
+  o.controller.mpc.ipopt.real_time.enabled = true;
+  o.controller.mpc.ipopt.real_time.deadline_s = kAlwaysLate_s;
+  REQUIRE(o.controller.mpc.ipopt.DependsOnWallClock());
+  const VariantRun run = RunVariant(ShortEmergencyBraking(), "cv", o);
+  REQUIRE_FALSE(run.steps.empty());
+  std::map<std::string, int> kinds;
+  for (const StepRecord& r : run.steps) {
+    INFO("t = " << r.t_s << ": " << r.mpc_status << " / " << r.fallback);
+    CHECK(r.mpc_status == "time_limit");
+    CHECK((r.fallback == "deadline_iterate" || r.fallback == "shifted_plan" || r.fallback == "brake_in_lane"));
+    ++kinds[r.fallback];
+  }
+  const int steps = static_cast<int>(run.steps.size());
+  CHECK(run.metrics.unsolved == steps);
+  CHECK(run.metrics.fallbacks == steps);
+  CHECK(run.metrics.mpc_faults.at("time_limit") == steps);
+  CHECK(run.metrics.fallback_kinds == kinds);
+  CHECK(kinds["deadline_iterate"] > 0);  // the cold roll-out at the first step is a usable plan
 }
