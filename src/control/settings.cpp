@@ -32,6 +32,11 @@ void MpcSafetyOptions::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(quadratic_penalty, prefix + ".quadratic_penalty");
 }
 
+void MpcRealTimeOptions::Validate(const std::string& prefix) const {
+  detail::RequireInRange(deadline_s, 1e-9, 10.0, prefix + ".deadline_s");
+  detail::RequirePositive(max_violation, prefix + ".max_violation");
+}
+
 void IpoptSettings::Validate(const std::string& prefix) const {
   detail::RequirePositive(tol, prefix + ".tol");
   detail::RequirePositive(acceptable_tol, prefix + ".acceptable_tol");
@@ -52,13 +57,16 @@ void IpoptSettings::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".warm_start_slack_bound_frac", "must be in (0, 0.5] (Ipopt's range)");
   detail::RequirePositive(warm_start_mu_init, prefix + ".warm_start_mu_init");
   if (warm_start_max_iter < 1) throw InvalidParameter(prefix + ".warm_start_max_iter", "must be >= 1");
+  if (!(warm_start_primal_above_violation > 0.0))
+    throw InvalidParameter(prefix + ".warm_start_primal_above_violation", "must be > 0 (inf: always try the primal-dual start)");
   if (mumps_pivot_order < 0 || mumps_pivot_order > 7)
     throw InvalidParameter(prefix + ".mumps_pivot_order", "must be in [0, 7] (MUMPS ICNTL(7))");
   if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");
   detail::RequireNonNegative(constr_mult_init_max, prefix + ".constr_mult_init_max");
+  real_time.Validate(prefix + ".real_time");
 }
 bool IpoptSettings::DependsOnWallClock() const {
-  if (max_wall_time_s < kNoWallClockLimit_s) return true;
+  if (max_wall_time_s < kNoWallClockLimit_s || real_time.enabled) return true;
   for (const auto& [name, value] : numeric_options)
     if (name == "max_cpu_time" && value < kNoWallClockLimit_s) return true;
   for (const auto& [name, value] : integer_options)  // "--ipopt max_cpu_time=1" parses as an integer
@@ -120,6 +128,31 @@ MpcSettings MpcSettings::ReferenceClosedLoop() {
   // solve at Ipopt's 8 iterations.
   s.ipopt.warm_start_multipliers = true;
   s.ipopt.warm_start_mu_init = 1e-5;
+  // The primal-dual attempt's budget: 15 iterations instead of 10. Where the keep-out
+  // constraints are active (t = 4.2-4.3 s and 7.9-9.9 s of the benchmark's closed loop) the
+  // attempt at mu = 1e-5 takes short steps (the fraction-to-the-boundary rule near the active
+  // rows) and was 1-3 iterations short of converging at its 10th; the primal retry then started
+  // over from mu = 0.1 (8-14 more, 18-24 in all). With 15 it converges in 11-15 in all but 4 of
+  // the 100 steps: 632 iterations instead of 780, p90 13 instead of 23, median 6 either way.
+  // 13, 14, 16-18 give the same p90; 20 and more let the attempt wander in some steps, after which
+  // the retry took up to 185 iterations (docs/mpc.md, "Real-time tails").
+  s.ipopt.warm_start_max_iter = 15;
+  // With that budget, pushes of 1e-4 off the bounds (variables, multipliers, the inequality
+  // rows' slacks; IpoptSettings' default 1e-6, which the default problem keeps: 291 warm
+  // iterations against 333 with 1e-4) give the attempt room for longer steps: 610 iterations
+  // instead of 632, p90 11 instead of 13, p99 25 instead of 28, median 6 either way (steps
+  // that took 1 iteration take 2); 3e-5 and 3e-4-1e-3 give p90 11-12, p99 25-28.
+  s.ipopt.warm_start_bound_push = 1e-4;
+  s.ipopt.warm_start_bound_frac = 1e-4;
+  s.ipopt.warm_start_mult_bound_push = 1e-4;
+  s.ipopt.warm_start_slack_bound_push = 1e-4;
+  s.ipopt.warm_start_slack_bound_frac = 1e-4;
+  // Where the shifted plan breaks a keep-out ellipse that has just entered the horizon (t = 4.3
+  // and 4.4 s: violation about 0.1; every other step's shifted start is feasible to 1e-8), the
+  // primal-dual attempt backtracked through its 15 iterations before the primal retry took 10:
+  // starting primal there takes 10 and 9. 598 iterations instead of 610, p99 and max 14 instead
+  // of 25; 1e-3 and 1e-4 also skip steps where the attempt would have succeeded (629, 642).
+  s.ipopt.warm_start_primal_above_violation = 1e-2;
   return s;
 }
 

@@ -60,6 +60,7 @@ TEST_CASE("config fields: every member of every configuration struct is visited 
   SAFELANE_CHECK_FIELDS(LaneChangePlannerParameters);
   SAFELANE_CHECK_FIELDS(MpcWeights);
   SAFELANE_CHECK_FIELDS(MpcSafetyOptions);
+  SAFELANE_CHECK_FIELDS(MpcRealTimeOptions);
   SAFELANE_CHECK_FIELDS(IpoptSettings);
   SAFELANE_CHECK_FIELDS(MpcSettings);
   SAFELANE_CHECK_FIELDS(MpcControllerOptions);
