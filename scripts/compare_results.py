@@ -2,6 +2,7 @@
 """Checks that two result sets of the toolkit agree, timing and provenance aside.
 
     scripts/compare_results.py A B
+    scripts/compare_results.py --episodes A.json B.json
 
 A and B are both directories or both files:
   - a `safelane simulate --out DIR` folder (summary.json, and per scenario/variant
@@ -9,6 +10,10 @@ A and B are both directories or both files:
   - a `safelane benchmark closed-loop --json F` file;
   - a `safelane benchmark nmpc --json F` file;
   - a `safelane analyze lane-changes --json F` or `safelane analyze gap-sweep --json F` file.
+With --episodes, A and B are Monte-Carlo results (`benchmark closed-loop --json`) and only their
+per-episode records are compared, those of the episodes both hold: a 20-episode rerun against a
+committed 200-episode result of the same seed checks that the behaviour is unchanged on the
+first 20 episodes (the aggregates of different episode counts differ by construction).
 JSON is compared value by value, CSV cell by cell (columns matched by header name), any other
 file byte by byte. Numbers must be equal exactly: the question asked is "is the behaviour
 unchanged", and a refactoring that keeps it gives bit-identical results.
@@ -169,12 +174,37 @@ def compare(a, b):
     return out
 
 
+def compare_episode_records(a, b):
+    """The records of the episodes both Monte-Carlo results hold, matched by episode number."""
+    out = []
+    records = []
+    for name, path in (("A", a), ("B", b)):
+        try:
+            j = load_json(path)
+        except (OSError, ValueError) as e:
+            return [f"{name} ({path}): not readable as JSON ({e})"]
+        if not isinstance(j, dict) or not isinstance(j.get("episode_records"), list):
+            return [f"{name} ({path}): no episode_records (not a Monte-Carlo result of this version)"]
+        records.append({r.get("episode"): r for r in j["episode_records"]})
+    common = sorted(set(records[0]) & set(records[1]), key=lambda e: (e is None, e))
+    if not common:
+        return ["A and B hold no episode in common"]
+    for e in common:
+        compare_json(records[0][e], records[1][e], f"episode {e}", out)
+    return out
+
+
 def main(argv):
-    if len(argv) != 3 or argv[1] in ("-h", "--help"):
+    args = argv[1:]
+    episodes = bool(args) and args[0] == "--episodes"
+    if episodes:
+        args = args[1:]
+    if len(args) != 2 or args[0] in ("-h", "--help"):
         print(__doc__.strip().splitlines()[0])
-        print(f"usage: {argv[0]} A B   (two result directories or two result files)")
+        print(f"usage: {argv[0]} [--episodes] A B   (two result directories or two result files)")
         return 2
-    diffs = compare(argv[1], argv[2])
+    argv = [argv[0]] + args
+    diffs = compare_episode_records(argv[1], argv[2]) if episodes else compare(argv[1], argv[2])
     if not diffs:
         print(f"identical apart from timing and provenance: {argv[1]} and {argv[2]}")
         return 0

@@ -90,5 +90,42 @@ class CompareResults(unittest.TestCase):
         self.assertIn("only in A", out)
 
 
+class CompareEpisodeRecords(unittest.TestCase):
+    RECORDS = [{"episode": k, "seed": k + 1, "variants": {"cv": {"max_rai_gap": 0.01 * k, "solve_ms_p99": 20.0 + k}}}
+               for k in range(4)]
+
+    def run_on(self, a_records, b_records):
+        with tempfile.TemporaryDirectory() as d:
+            a, b = os.path.join(d, "a.json"), os.path.join(d, "b.json")
+            with open(a, "w") as f:
+                json.dump({"episodes": len(a_records), "episode_records": a_records}, f)
+            with open(b, "w") as f:
+                json.dump({"episodes": len(b_records), "episode_records": b_records}, f)
+            p = subprocess.run([sys.executable, SCRIPT, "--episodes", a, b], capture_output=True, text=True)
+            return p.returncode, p.stdout
+
+    def test_a_prefix_run_with_the_same_records_passes(self):
+        short = copy.deepcopy(self.RECORDS[:2])
+        short[1]["variants"]["cv"]["solve_ms_p99"] = 99.0  # timing: ignored
+        code, out = self.run_on(self.RECORDS, short)
+        self.assertEqual(code, 0, out)
+
+    def test_a_changed_metric_of_a_common_episode_fails(self):
+        short = copy.deepcopy(self.RECORDS[:2])
+        short[1]["variants"]["cv"]["max_rai_gap"] = 0.5
+        code, out = self.run_on(self.RECORDS, short)
+        self.assertEqual(code, 1)
+        self.assertIn("episode 1.variants.cv.max_rai_gap", out)
+
+    def test_files_without_records_are_refused(self):
+        with tempfile.TemporaryDirectory() as d:
+            a = os.path.join(d, "a.json")
+            with open(a, "w") as f:
+                json.dump({"episodes": 2}, f)
+            p = subprocess.run([sys.executable, SCRIPT, "--episodes", a, a], capture_output=True, text=True)
+            self.assertEqual(p.returncode, 1)
+            self.assertIn("no episode_records", p.stdout)
+
+
 if __name__ == "__main__":
     unittest.main()
