@@ -156,23 +156,11 @@ std::vector<double> Linspace(double lo, double hi, int n) {
 // dense check afterwards (with no buffer) is what guarantees safety.
 constexpr double kFeasibilityTolerance = 1e-6;
 
-}  // namespace
+// Lowest ego speed the plan may reach: below it x_f -> 0 and the cubic degenerates.
+constexpr double kMinSpeed_mps = 1.0;
 
-LaneChangePlanner::LaneChangePlanner(const LaneChangePlannerParameters& params,
-                                     std::shared_ptr<const SafeDistanceModel> model, const Highway& highway)
-    : params_(params), model_(std::move(model)), highway_(highway) {
-  params_.Validate();
-  if (!model_) throw InvalidParameter("planner.model", "must not be null");
-}
-
-LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::vector<VehicleTrack>& predicted) const {
-  const auto wall_start = std::chrono::steady_clock::now();
-  LaneChangePlan plan;
-  plan.algorithm = ToString(params_.algorithm);
-  auto finish = [&](LaneChangePlan& p) -> LaneChangePlan& {
-    p.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    return p;
-  };
+// The request's values: non-finite or out-of-range ones are caller errors (InvalidParameter).
+void ValidateRequestValues(const LaneChangeRequest& req) {
   req.ego_geometry.Validate("request.ego_geometry");
   detail::RequireFinite(req.ego.t_s, "request.ego.t_s");
   detail::RequireFinite(req.ego.x_m, "request.ego.x_m");
@@ -180,35 +168,27 @@ LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::
   detail::RequireInRange(req.ego.heading_rad, -1.4, 1.4, "request.ego.heading_rad");
   detail::RequireNonNegative(req.ego.speed_mps, "request.ego.speed_mps");
   detail::RequireFinite(req.planned_accel_mps2, "request.planned_accel_mps2");
+}
 
-  auto invalid = [&](const std::string& why) -> LaneChangePlan& {
-    plan.status = LaneChangePlanStatus::kInvalidRequest;
-    plan.message = why;
-    return finish(plan);
-  };
-  if (req.target_lane < 1 || req.target_lane > highway_.lane_count() || req.source_lane < 1 ||
-      req.source_lane > highway_.lane_count())
-    return invalid("source or target lane is not a lane of the highway");
-  // Lowest ego speed the plan may reach: below it x_f -> 0 and the cubic degenerates.
-  constexpr double kMinSpeed_mps = 1.0;
-  const double horizon_s = params_.max_start_delay_s + params_.max_duration_s;
+// Why the planner cannot plan this request (kInvalidRequest), or empty when it can.
+std::string WhyUnplannable(const LaneChangeRequest& req, const LaneChangePlannerParameters& params, const Highway& highway) {
+  if (req.target_lane < 1 || req.target_lane > highway.lane_count() || req.source_lane < 1 ||
+      req.source_lane > highway.lane_count())
+    return "source or target lane is not a lane of the highway";
+  const double horizon_s = params.max_start_delay_s + params.max_duration_s;
   if (req.ego.speed_mps < kMinSpeed_mps || req.ego.speed_mps + std::min(0.0, req.planned_accel_mps2) * horizon_s < kMinSpeed_mps)
-    return invalid("the ego's speed falls below 1 m/s inside the search window");
+    return "the ego's speed falls below 1 m/s inside the search window";
+  return {};
+}
 
-  ProblemData data;
-  data.t0_s = req.ego.t_s;
-  data.x0_m = req.ego.x_m;
-  data.y0_m = req.ego.y_m;
-  data.tan_theta = std::tan(req.ego.heading_rad);
-  data.v0_mps = req.ego.speed_mps;
-  data.accel_mps2 = req.planned_accel_mps2;
-  data.target_y_m = highway_.LaneCenterY(req.target_lane);
-  data.ego_length_m = req.ego_geometry.length_m;
-  data.model = model_.get();
-  data.params = params_;
-  // Roles: the nearest vehicle ahead in the source lane at t0, and every vehicle whose centre is
-  // in the target lane at t0 or at any predicted sample inside the search window (so a vehicle
-  // predicted to cut into the target lane counts, and may be both).
+// The obstacles of the problem by role: the nearest vehicle ahead in the source lane at t0, and
+// every vehicle whose centre is in the target lane at t0 or at any predicted sample inside the
+// search window (so a vehicle predicted to cut into the target lane counts, and may be both).
+// The plan records the target lane's lead and lag and the source lane's leader.
+void AssignObstacleRoles(const LaneChangeRequest& req, const std::vector<VehicleTrack>& predicted,
+                         const LaneChangePlannerParameters& params, const Highway& highway, ProblemData& data,
+                         LaneChangePlan& plan) {
+  const double horizon_s = params.max_start_delay_s + params.max_duration_s;
   double lead_dx = std::numeric_limits<double>::infinity(), lag_dx = -std::numeric_limits<double>::infinity();
   double leader_dx = std::numeric_limits<double>::infinity();
   const VehicleTrack* leader = nullptr;
@@ -216,12 +196,12 @@ LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::
     if (o.trajectory.empty()) continue;
     const TrajectoryPoint p = o.trajectory.Sample(req.ego.t_s);
     const double dx = p.x_m - req.ego.x_m;
-    if (std::abs(dx) > params_.relevance_range_m) continue;
-    const int lane = highway_.LaneAt(p.y_m);
+    if (std::abs(dx) > params.relevance_range_m) continue;
+    const int lane = highway.LaneAt(p.y_m);
     bool in_target = lane == req.target_lane;
     for (const TrajectoryPoint& q : o.trajectory.points()) {
       if (in_target) break;
-      if (q.t_s > req.ego.t_s && q.t_s <= req.ego.t_s + horizon_s) in_target = highway_.LaneAt(q.y_m) == req.target_lane;
+      if (q.t_s > req.ego.t_s && q.t_s <= req.ego.t_s + horizon_s) in_target = highway.LaneAt(q.y_m) == req.target_lane;
     }
     if (in_target) {
       data.obstacles.push_back({&o, false});
@@ -242,105 +222,109 @@ LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::
     data.obstacles.push_back({leader, true});
     plan.current_lane_leader_id = leader->id;
   }
-  const LaneChangeProblem problem(data);
-  const bool with_delay = params_.max_start_delay_s > 0.0;
+}
 
-  // Grid: a safe start point, or evidence that there is none.
-  double best_cost = std::numeric_limits<double>::infinity(), best_T = 0.0, best_d = 0.0;
+// The best safe point of the (start delay, duration) grid, or evidence that there is none.
+struct GridSearch {
+  double cost = std::numeric_limits<double>::infinity();
+  double duration_s = 0.0, delay_s = 0.0;
   double least_violation = std::numeric_limits<double>::infinity();
-  for (double d : Linspace(0.0, params_.max_start_delay_s, with_delay ? params_.grid_delays : 1))
-    for (double T : Linspace(params_.min_duration_s, params_.max_duration_s, params_.grid_durations)) {
+  bool found() const { return std::isfinite(cost); }
+};
+
+GridSearch SearchGrid(const LaneChangeProblem& problem, const LaneChangePlannerParameters& params, bool with_delay) {
+  GridSearch g;
+  for (double d : Linspace(0.0, params.max_start_delay_s, with_delay ? params.grid_delays : 1))
+    for (double T : Linspace(params.min_duration_s, params.max_duration_s, params.grid_durations)) {
       const double v = problem.MaxConstraint(T, d);
-      least_violation = std::min(least_violation, v);
+      g.least_violation = std::min(g.least_violation, v);
       if (v > 0.0) continue;
       const double c = problem.Evaluate<double>(T, d, nullptr);
-      if (c < best_cost) {
-        best_cost = c;
-        best_T = T;
-        best_d = d;
+      if (c < g.cost) {
+        g.cost = c;
+        g.duration_s = T;
+        g.delay_s = d;
       }
     }
-  if (!std::isfinite(best_cost)) {
-    std::ostringstream os;
-    os << "no safe lane change with duration in [" << params_.min_duration_s << ", " << params_.max_duration_s
-       << "] s and start delay in [0, " << params_.max_start_delay_s << "] s (least constraint violation "
-       << least_violation << ")";
-    plan.status = LaneChangePlanStatus::kGapRejected;
-    plan.message = os.str();
-    return finish(plan);
-  }
+  return g;
+}
 
-  // NLopt refinement from the best grid point.
+// NLopt's refinement of the grid point: its point when feasible and no worse, else the grid's.
+struct Refinement {
+  double duration_s = 0.0, delay_s = 0.0, cost = 0.0;
+  bool converged = false;
+  int evaluations = 0;
+  std::string message;  ///< why not converged ("" when it did)
+};
+
+Refinement RefineWithNlopt(const LaneChangeProblem& problem, const LaneChangePlannerParameters& params, bool with_delay,
+                           const GridSearch& grid) {
   const unsigned n = with_delay ? 2 : 1;
-  nlopt::opt opt(params_.algorithm == LaneChangeAlgorithm::kGradientSlsqp ? nlopt::LD_SLSQP : nlopt::LN_COBYLA, n);
-  std::vector<double> lb{params_.min_duration_s}, ub{params_.max_duration_s}, x{best_T};
-  std::vector<double> step{0.1 * (params_.max_duration_s - params_.min_duration_s)};
+  nlopt::opt opt(params.algorithm == LaneChangeAlgorithm::kGradientSlsqp ? nlopt::LD_SLSQP : nlopt::LN_COBYLA, n);
+  std::vector<double> lb{params.min_duration_s}, ub{params.max_duration_s}, x{grid.duration_s};
+  std::vector<double> step{0.1 * (params.max_duration_s - params.min_duration_s)};
   if (with_delay) {
     lb.push_back(0.0);
-    ub.push_back(params_.max_start_delay_s);
-    x.push_back(best_d);
-    step.push_back(0.1 * params_.max_start_delay_s);
+    ub.push_back(params.max_start_delay_s);
+    x.push_back(grid.delay_s);
+    step.push_back(0.1 * params.max_start_delay_s);
   }
   Callback cb;
   cb.problem = &problem;
   cb.with_delay = with_delay;
-  double z_T = best_T, z_d = best_d, cost = best_cost;
-  bool converged = false;
-  nlopt::result result = nlopt::FAILURE;
+  Refinement r;
+  r.duration_s = grid.duration_s;
+  r.delay_s = grid.delay_s;
+  r.cost = grid.cost;
   try {
     opt.set_lower_bounds(lb);
     opt.set_upper_bounds(ub);
     opt.set_min_objective(Objective, &cb);
     opt.add_inequality_mconstraint(ConstraintVector, &cb,
                                    std::vector<double>(static_cast<std::size_t>(problem.constraint_count()), 1e-9));
-    opt.set_xtol_rel(params_.xtol_rel);
+    opt.set_xtol_rel(params.xtol_rel);
     opt.set_ftol_rel(1e-14);
-    opt.set_maxeval(params_.max_evaluations);
-    if (params_.algorithm == LaneChangeAlgorithm::kDerivativeFreeCobyla) opt.set_initial_step(step);
+    opt.set_maxeval(params.max_evaluations);
+    if (params.algorithm == LaneChangeAlgorithm::kDerivativeFreeCobyla) opt.set_initial_step(step);
     double f = 0.0;
-    result = opt.optimize(x, f);
-    converged = result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED;
-    if (!converged) plan.message = "NLopt stopped with result " + std::to_string(static_cast<int>(result));
+    const nlopt::result result = opt.optimize(x, f);
+    r.converged = result == nlopt::SUCCESS || result == nlopt::FTOL_REACHED || result == nlopt::XTOL_REACHED;
+    if (!r.converged) r.message = "NLopt stopped with result " + std::to_string(static_cast<int>(result));
   } catch (const std::exception& e) {
     // roundoff_limited, forced_stop, ...: NLopt leaves its last point in x, judged below.
-    plan.message = std::string("NLopt: ") + e.what();
+    r.message = std::string("NLopt: ") + e.what();
   }
-  plan.evaluations = cb.evaluations;
+  r.evaluations = cb.evaluations;
   if (cb.failed) {
-    plan.message = "evaluation failed: " + cb.error;
-    converged = false;
-  } else {
-    // Take NLopt's point if it is feasible and no worse than the grid point, whatever the result code.
-    const double T = x[0], d = with_delay ? x[1] : 0.0;
-    const bool inside = std::isfinite(T) && std::isfinite(d) && T >= lb[0] && T <= ub[0] && d >= 0.0 &&
-                        d <= params_.max_start_delay_s;
-    const double f = inside ? problem.Evaluate<double>(T, d, nullptr) : std::numeric_limits<double>::infinity();
-    if (inside && problem.MaxConstraint(T, d) <= kFeasibilityTolerance && f <= best_cost + 1e-12 * std::abs(best_cost)) {
-      z_T = T;
-      z_d = d;
-      cost = f;
-    } else {
-      converged = false;
-    }
+    r.message = "evaluation failed: " + cb.error;
+    r.converged = false;
+    return r;
   }
+  // Take NLopt's point if it is feasible and no worse than the grid point, whatever the result code.
+  const double T = x[0], d = with_delay ? x[1] : 0.0;
+  const bool inside =
+      std::isfinite(T) && std::isfinite(d) && T >= lb[0] && T <= ub[0] && d >= 0.0 && d <= params.max_start_delay_s;
+  const double f = inside ? problem.Evaluate<double>(T, d, nullptr) : std::numeric_limits<double>::infinity();
+  if (inside && problem.MaxConstraint(T, d) <= kFeasibilityTolerance && f <= grid.cost + 1e-12 * std::abs(grid.cost)) {
+    r.duration_s = T;
+    r.delay_s = d;
+    r.cost = f;
+  } else {
+    r.converged = false;
+  }
+  return r;
+}
 
-  // The plan and its dense check without buffer.
-  const double xs = problem.X(z_d), xf = problem.X(z_d + z_T) - xs;
-  const double ys = data.y0_m + data.tan_theta * xs;
-  const CubicLaneChangePath path(req.ego.heading_rad, xf, data.target_y_m - ys);
-  LaneChangeReference ref(data.t0_s, data.x0_m, data.y0_m, data.v0_mps, data.accel_mps2, data.t0_s + z_d, path);
-  plan.start_delay_s = z_d;
-  plan.duration_s = z_T;
-  plan.length_m = xf;
-  plan.lateral_offset_m = path.lateral_offset_m();
-  plan.start_time_s = data.t0_s + z_d;
-  plan.end_time_s = data.t0_s + z_d + z_T;
-  plan.cost = cost;
+// The dense check of the plan without buffer: its peak lateral acceleration and its smallest
+// safety margin (with the vehicle that sets it), each window sampled from its own start:
+// [t0, te] for the current-lane leader, [ts, te] else.
+void CheckDensely(const LaneChangeProblem& problem, const ProblemData& data, const LaneChangeReference& ref,
+                  double verification_step_s, LaneChangePlan& plan) {
+  const double z_d = plan.start_delay_s, z_T = plan.duration_s;
   plan.min_safety_margin_m = std::numeric_limits<double>::infinity();
-  // Each window sampled from its own start: [t0, te] for the current-lane leader, [ts, te] else.
   auto dense = [&](double tau0, const std::function<void(double)>& visit) {
     const double span = z_d + z_T - tau0;
-    const int steps = std::max(1, static_cast<int>(std::ceil(span / params_.verification_step_s)));
+    const int steps = std::max(1, static_cast<int>(std::ceil(span / verification_step_s)));
     for (int i = 0; i <= steps; ++i) visit(tau0 + span * i / steps);
   };
   dense(z_d, [&](double tau) {
@@ -356,6 +340,72 @@ LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::
       }
     });
   }
+}
+
+}  // namespace
+
+LaneChangePlanner::LaneChangePlanner(const LaneChangePlannerParameters& params,
+                                     std::shared_ptr<const SafeDistanceModel> model, const Highway& highway)
+    : params_(params), model_(std::move(model)), highway_(highway) {
+  params_.Validate();
+  if (!model_) throw InvalidParameter("planner.model", "must not be null");
+}
+
+// Phases: the request checked, the obstacles assigned their roles, a grid search for a safe
+// (delay, duration), NLopt's refinement of it, the cubic built and checked densely.
+LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::vector<VehicleTrack>& predicted) const {
+  const auto wall_start = std::chrono::steady_clock::now();
+  LaneChangePlan plan;
+  plan.algorithm = ToString(params_.algorithm);
+  auto finish = [&](LaneChangePlanStatus status, std::string message) -> LaneChangePlan& {
+    plan.status = status;
+    plan.message = std::move(message);
+    plan.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    return plan;
+  };
+  ValidateRequestValues(req);
+  if (std::string why = WhyUnplannable(req, params_, highway_); !why.empty())
+    return finish(LaneChangePlanStatus::kInvalidRequest, std::move(why));
+
+  ProblemData data;
+  data.t0_s = req.ego.t_s;
+  data.x0_m = req.ego.x_m;
+  data.y0_m = req.ego.y_m;
+  data.tan_theta = std::tan(req.ego.heading_rad);
+  data.v0_mps = req.ego.speed_mps;
+  data.accel_mps2 = req.planned_accel_mps2;
+  data.target_y_m = highway_.LaneCenterY(req.target_lane);
+  data.ego_length_m = req.ego_geometry.length_m;
+  data.model = model_.get();
+  data.params = params_;
+  AssignObstacleRoles(req, predicted, params_, highway_, data, plan);
+  const LaneChangeProblem problem(data);
+  const bool with_delay = params_.max_start_delay_s > 0.0;
+
+  const GridSearch grid = SearchGrid(problem, params_, with_delay);
+  if (!grid.found()) {
+    std::ostringstream os;
+    os << "no safe lane change with duration in [" << params_.min_duration_s << ", " << params_.max_duration_s
+       << "] s and start delay in [0, " << params_.max_start_delay_s << "] s (least constraint violation "
+       << grid.least_violation << ")";
+    return finish(LaneChangePlanStatus::kGapRejected, os.str());
+  }
+  const Refinement r = RefineWithNlopt(problem, params_, with_delay, grid);
+  plan.evaluations = r.evaluations;
+
+  const double z_T = r.duration_s, z_d = r.delay_s;
+  const double xs = problem.X(z_d), xf = problem.X(z_d + z_T) - xs;
+  const double ys = data.y0_m + data.tan_theta * xs;
+  const CubicLaneChangePath path(req.ego.heading_rad, xf, data.target_y_m - ys);
+  LaneChangeReference ref(data.t0_s, data.x0_m, data.y0_m, data.v0_mps, data.accel_mps2, data.t0_s + z_d, path);
+  plan.start_delay_s = z_d;
+  plan.duration_s = z_T;
+  plan.length_m = xf;
+  plan.lateral_offset_m = path.lateral_offset_m();
+  plan.start_time_s = data.t0_s + z_d;
+  plan.end_time_s = data.t0_s + z_d + z_T;
+  plan.cost = r.cost;
+  CheckDensely(problem, data, ref, params_.verification_step_s, plan);
   // The comfort rows hold at the check points; between them y_tt may exceed a_y,max by rounding only.
   constexpr double kComfortSlack = 1e-6;
   if (plan.min_safety_margin_m < 0.0 ||
@@ -364,14 +414,10 @@ LaneChangePlan LaneChangePlanner::Plan(const LaneChangeRequest& req, const std::
     os << "the best plan found violates " << (plan.min_safety_margin_m < 0.0 ? "safety" : "comfort")
        << " between check points (margin " << plan.min_safety_margin_m << " m, peak lateral acceleration "
        << plan.peak_lateral_accel_mps2 << " m/s^2): increase constraint_samples or safety_buffer_m";
-    plan.status = LaneChangePlanStatus::kGapRejected;
-    plan.message = os.str();
-    return finish(plan);
+    return finish(LaneChangePlanStatus::kGapRejected, os.str());
   }
-  plan.status = converged ? LaneChangePlanStatus::kOptimal : LaneChangePlanStatus::kFeasibleNotOptimal;
-  if (converged && plan.message.empty()) plan.message = "converged";
   plan.reference.emplace(ref);
-  return finish(plan);
+  return finish(r.converged ? LaneChangePlanStatus::kOptimal : LaneChangePlanStatus::kFeasibleNotOptimal,
+                r.converged && r.message.empty() ? std::string("converged") : r.message);
 }
-
 }  // namespace safelane
