@@ -146,6 +146,179 @@ MpcController::PredictorFactory VariantPredictorFactory(const std::string& varia
   return [p](const EgoObservation&) { return p; };
 }
 
+namespace {
+
+// An episode's recording and the controller's log, as every step's measures read them.
+struct Recording {
+  const std::vector<RecordRow>& rows;
+  const std::vector<Instant>& instants;
+  const std::vector<MpcStepLog>& log;
+  const std::unordered_map<int, VehicleGeometry>& geometry;  ///< by agent id
+  VehicleGeometry ego_geometry;
+  const SafeDistanceModel& safe_distance;
+  double dt;
+};
+
+// The actual traffic at step k, from the recording: the applied command, the relevant vehicle
+// (nearest ahead while laterally overlapping the ego) with gap, TTC, THW and DRAC, and the RAI.
+void MeasureTraffic(const Recording& r, std::size_t k, StepRecord& s) {
+  const Instant& in = r.instants[k];
+  const RecordRow& ego_row = r.rows[in.begin];
+  s.t_s = ego_row.t_s;
+  s.lane = ego_row.lane;
+  s.ego = r.log[k].ego;  // the full plant state (body velocities included) the controller saw at t_k
+  // The command applied over [t_k, t_k+1] is recorded with the next instant's steering;
+  // the controller's own output is in the log (solve stats) and in the next row.
+  if (k + 1 < r.instants.size()) {
+    s.command.steering_rad = r.rows[r.instants[k + 1].begin].steering_rad;
+    s.command.accel_mps2 = r.rows[r.instants[k + 1].begin].point.accel_mps2;
+  }
+  std::vector<VehicleTrack> actual;
+  double best_gap = kNoLeaderGap;
+  const RecordRow* leader_row = nullptr;
+  VehicleGeometry leader_geometry;
+  const TrajectoryPoint ego_point = ego_row.point;
+  for (std::size_t i = in.begin + 1; i < in.end; ++i) {
+    const RecordRow& row = r.rows[i];
+    VehicleTrack track;
+    track.id = row.id;
+    const auto known = r.geometry.find(row.id);
+    track.geometry = known != r.geometry.end() ? known->second : VehicleParameters::Bmw320i().geometry;
+    track.trajectory.Append(row.point);
+    const double dx = row.point.x_m - ego_point.x_m;
+    const double overlap = 0.5 * (track.geometry.width_m + r.ego_geometry.width_m);
+    if (dx > 0 && std::abs(row.point.y_m - ego_point.y_m) < overlap) {
+      const double gap = dx - 0.5 * (track.geometry.length_m + r.ego_geometry.length_m);
+      if (gap < best_gap) {
+        best_gap = gap;
+        s.relevant_id = row.id;
+        leader_row = &row;
+        leader_geometry = track.geometry;
+        const double closing = ego_point.speed_mps - row.point.speed_mps;
+        s.gap_m = gap;
+        s.ttc_s = closing > 0 ? std::max(gap, 0.0) / closing : std::numeric_limits<double>::infinity();
+      }
+    }
+    actual.push_back(std::move(track));
+  }
+  if (leader_row) {
+    const SurrogateSample sur = SurrogateAt(s.t_s, ego_point, r.ego_geometry, leader_row->point, leader_geometry);
+    s.thw_s = sur.thw_s;
+    s.drac_mps2 = sur.drac_mps2;
+  }
+  const RiskSample risk = RiskAt(s.t_s, ego_point, r.ego_geometry, actual, r.safe_distance);
+  s.rai_gap_actual = risk.rai_gap;
+  s.rai_field_actual = risk.rai_field;
+}
+
+// The controller's side of a step: its solve, warm start, decision and predicted risk.
+void CopyControllerLog(const MpcStepLog& l, StepRecord& s) {
+  s.rai_gap_predicted = l.rai_gap_predicted;
+  s.rai_field_predicted = l.rai_field_predicted;
+  s.solve_ms = 1e3 * l.stats.wall_time_s;
+  s.iterations = l.stats.iterations;
+  s.attempts = l.stats.attempts;
+  s.obstacles_in_nlp = l.stats.obstacles_in_nlp;
+  s.obstacles_omitted = l.stats.obstacles_omitted;
+  s.reference_speed_mps = l.reference_speed_mps;
+  s.last_start = l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
+  s.mpc_status = ToString(l.stats.status);
+  s.fallback = ToString(l.stats.fallback);
+  s.decision = l.decision;
+  s.decision_rule = l.decision_rule;
+}
+
+// The forecast made at step k against what happened at t_k + j dt: the step's mean displacement
+// error (NaN when no forecast point has a later recording), and the errors at each track's
+// horizon end appended to `final_errors`.
+void ForecastErrors(const Recording& r, std::size_t k, StepRecord& s, std::vector<double>& final_errors) {
+  double ade = 0.0;
+  int ade_n = 0;
+  for (const VehicleTrack& p : r.log[k].predictions) {
+    const long horizon_end = p.trajectory.empty() ? 0 : std::lround((p.trajectory.end_time_s() - s.t_s) / r.dt);
+    for (const TrajectoryPoint& q : p.trajectory.points()) {
+      const long j = std::lround((q.t_s - s.t_s) / r.dt);
+      if (j < 1 || k + j >= r.instants.size()) continue;
+      const Instant& later = r.instants[k + j];
+      for (std::size_t i = later.begin + 1; i < later.end; ++i)
+        if (r.rows[i].id == p.id) {
+          const double err = std::hypot(r.rows[i].point.x_m - q.x_m, r.rows[i].point.y_m - q.y_m);
+          ade += err;
+          ++ade_n;
+          if (j == horizon_end) final_errors.push_back(err);
+          break;
+        }
+    }
+  }
+  if (ade_n > 0) s.prediction_ade_m = ade / ade_n;
+}
+
+// The step's share of the episode's extremes, sums (divided later) and fault counts.
+void AccumulateStep(const StepRecord& s, const MpcStepLog& l, EpisodeMetrics& m) {
+  m.max_rai_gap = std::max(m.max_rai_gap, s.rai_gap_actual);
+  m.mean_rai_gap += s.rai_gap_actual;
+  m.max_rai_field = std::max(m.max_rai_field, s.rai_field_actual);
+  m.mean_rai_field += s.rai_field_actual;
+  m.max_rai_gap_predicted = std::max(m.max_rai_gap_predicted, s.rai_gap_predicted);
+  m.mean_rai_gap_predicted += s.rai_gap_predicted;
+  if (std::isfinite(s.gap_m)) m.min_gap_m = std::min(m.min_gap_m, s.gap_m);
+  m.min_ttc_s = std::min(m.min_ttc_s, s.ttc_s);
+  m.min_thw_s = std::min(m.min_thw_s, s.thw_s);
+  m.max_drac_mps2 = std::max(m.max_drac_mps2, s.drac_mps2);
+  if (l.stats.fallback != MpcFallback::kNone) {
+    ++m.fallbacks;
+    ++m.fallback_kinds[ToString(l.stats.fallback)];
+  }
+  if (!IsSolved(l.stats.status)) {
+    ++m.unsolved;
+    ++m.mpc_faults[ToString(l.stats.status)];
+  }
+  if (l.prediction_faults > 0) ++m.prediction_fault_steps;
+}
+
+double Mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return sum / v.size();
+}
+
+// The episode's summaries of its steps: means, the forecast errors, the solve-time quantiles and
+// deadline counts (the control period is the scenario's step).
+void SummariseSteps(const std::vector<StepRecord>& steps, double speed_sum, const std::vector<double>& final_errors,
+                    double dt, EpisodeMetrics& m) {
+  // Longitudinal deceleration of the applied acceleration command (the plant holds it); its
+  // jerk and chatter: CommandSmoothness.
+  for (const StepRecord& s : steps) m.max_decel_mps2 = std::max(m.max_decel_mps2, -s.command.accel_mps2);
+  const double n = std::max<std::size_t>(steps.size(), 1);
+  m.mean_rai_gap /= n;
+  m.mean_rai_field /= n;
+  m.mean_rai_gap_predicted /= n;
+  m.mean_speed_mps = speed_sum / n;
+  std::vector<double> ade_all, solve_ms, iterations;
+  for (const StepRecord& s : steps) {
+    if (std::isfinite(s.prediction_ade_m)) ade_all.push_back(s.prediction_ade_m);
+    solve_ms.push_back(s.solve_ms);
+    iterations.push_back(s.iterations);
+  }
+  if (!ade_all.empty()) m.prediction_ade_m = Mean(ade_all);
+  if (!final_errors.empty()) m.prediction_fde_m = Mean(final_errors);
+  // Solve times and iteration counts are always finite; an episode without MPC solves has no median (NaN).
+  constexpr double kNoSolves = std::numeric_limits<double>::quiet_NaN();
+  m.solve_ms_median = Quantile(solve_ms, 0.5, NonFinite::kKeep, kNoSolves);
+  m.solve_ms_p99 = Quantile(solve_ms, 0.99, NonFinite::kKeep, kNoSolves);
+  m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
+  m.solve_ms_p999 = Quantile(solve_ms, 0.999, NonFinite::kKeep, kNoSolves);
+  const double period_ms = 1e3 * dt;
+  m.steps_over_half_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > 0.5 * period_ms; }));
+  m.steps_over_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > period_ms; }));
+  m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
+}
+
+}  // namespace
+
+// Phases: the episode run with the variant's predictor, every step measured from the recording
+// and the controller's log, then the episode's summaries (risk, forecasts, solves, lane change,
+// command smoothness, efficiency).
 VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options) {
   options.Validate();
   VariantRun run;
@@ -156,166 +329,31 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   eo.record = true;
   run.episode = RunEpisode(scenario, controller, eo);
 
-  const std::vector<RecordRow>& rows = run.episode.rows;
-  const std::vector<Instant> instants = SplitByTime(rows);
-  const std::vector<MpcStepLog>& log = controller.log();
-  const VehicleParameters ego_vehicle = scenario.EgoVehicle();
-  const VehicleGeometry ego_geom = ego_vehicle.geometry;
-  const Highway road(scenario.road);
-  const auto model = DefaultSafeDistanceModel();
+  const std::vector<Instant> instants = SplitByTime(run.episode.rows);
   std::unordered_map<int, VehicleGeometry> geometry;
   for (const AgentSpec& a : scenario.agents) geometry[a.id] = GeometryOf(scenario, a.id);
+  const auto safe_distance = DefaultSafeDistanceModel();
+  const Recording recording{run.episode.rows, instants, controller.log(), geometry, scenario.EgoVehicle().geometry,
+                            *safe_distance, scenario.time_step_s};
 
-  // Per step: the actual risk and surrogate measures from the recording; the controller's log.
   EpisodeMetrics& m = run.metrics;
-  std::vector<double> solve_ms, iterations, ade_all, fde_all;
+  std::vector<double> final_errors;
   double speed_sum = 0.0;
-  const double dt = scenario.time_step_s;
-  for (std::size_t k = 0; k < log.size() && k < instants.size(); ++k) {
-    const Instant& in = instants[k];
-    const RecordRow& ego_row = rows[in.begin];
-    const MpcStepLog& l = log[k];
+  for (std::size_t k = 0; k < recording.log.size() && k < instants.size(); ++k) {
     StepRecord s;
-    s.t_s = ego_row.t_s;
-    s.lane = ego_row.lane;
-    s.ego = l.ego;  // the full plant state (body velocities included) the controller saw at t_k
-    // The command applied over [t_k, t_k+1] is recorded with the next instant's steering;
-    // the controller's own output is in the log (solve stats) and in the next row.
-    if (k + 1 < instants.size()) {
-      s.command.steering_rad = rows[instants[k + 1].begin].steering_rad;
-      s.command.accel_mps2 = rows[instants[k + 1].begin].point.accel_mps2;
-    }
-    std::vector<VehicleTrack> actual;
-    double best_gap = kNoLeaderGap;
-    const RecordRow* leader_row = nullptr;
-    VehicleGeometry leader_geometry;
-    const TrajectoryPoint ego_point = ego_row.point;
-    for (std::size_t i = in.begin + 1; i < in.end; ++i) {
-      const RecordRow& r = rows[i];
-      VehicleTrack track;
-      track.id = r.id;
-      track.geometry = geometry.count(r.id) ? geometry[r.id] : VehicleParameters::Bmw320i().geometry;
-      track.trajectory.Append(r.point);
-      // The relevant vehicle: nearest ahead while laterally overlapping the ego.
-      const double dx = r.point.x_m - ego_point.x_m;
-      const double overlap = 0.5 * (track.geometry.width_m + ego_geom.width_m);
-      if (dx > 0 && std::abs(r.point.y_m - ego_point.y_m) < overlap) {
-        const double gap = dx - 0.5 * (track.geometry.length_m + ego_geom.length_m);
-        if (gap < best_gap) {
-          best_gap = gap;
-          s.relevant_id = r.id;
-          leader_row = &r;
-          leader_geometry = track.geometry;
-          const double closing = ego_point.speed_mps - r.point.speed_mps;
-          s.gap_m = gap;
-          s.ttc_s = closing > 0 ? std::max(gap, 0.0) / closing : std::numeric_limits<double>::infinity();
-        }
-      }
-      actual.push_back(std::move(track));
-    }
-    if (leader_row) {
-      const SurrogateSample sur = SurrogateAt(s.t_s, ego_point, ego_geom, leader_row->point, leader_geometry);
-      s.thw_s = sur.thw_s;
-      s.drac_mps2 = sur.drac_mps2;
-    }
-    const RiskSample risk = RiskAt(s.t_s, ego_point, ego_geom, actual, *model);
-    s.rai_gap_actual = risk.rai_gap;
-    s.rai_field_actual = risk.rai_field;
-    s.rai_gap_predicted = l.rai_gap_predicted;
-    s.rai_field_predicted = l.rai_field_predicted;
-    s.solve_ms = 1e3 * l.stats.wall_time_s;
-    s.iterations = l.stats.iterations;
-    s.attempts = l.stats.attempts;
-    s.obstacles_in_nlp = l.stats.obstacles_in_nlp;
-    s.obstacles_omitted = l.stats.obstacles_omitted;
-    s.reference_speed_mps = l.reference_speed_mps;
-    s.last_start = l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
-    s.mpc_status = ToString(l.stats.status);
-    s.fallback = ToString(l.stats.fallback);
-    s.decision = l.decision;
-    s.decision_rule = l.decision_rule;
-
-    // The forecast made at t_k against what happened at t_k + j dt.
-    double ade = 0.0;
-    int ade_n = 0;
-    for (const VehicleTrack& p : l.predictions) {
-      const long horizon_end = p.trajectory.empty() ? 0 : std::lround((p.trajectory.end_time_s() - s.t_s) / dt);
-      for (const TrajectoryPoint& q : p.trajectory.points()) {
-        const long j = std::lround((q.t_s - s.t_s) / dt);
-        if (j < 1 || k + j >= instants.size()) continue;
-        const Instant& later = instants[k + j];
-        for (std::size_t i = later.begin + 1; i < later.end; ++i)
-          if (rows[i].id == p.id) {
-            const double err = std::hypot(rows[i].point.x_m - q.x_m, rows[i].point.y_m - q.y_m);
-            ade += err;
-            ++ade_n;
-            if (j == horizon_end) fde_all.push_back(err);
-            break;
-          }
-      }
-    }
-    if (ade_n > 0) {
-      s.prediction_ade_m = ade / ade_n;
-      ade_all.push_back(s.prediction_ade_m);
-    }
-
-    m.max_rai_gap = std::max(m.max_rai_gap, s.rai_gap_actual);
-    m.mean_rai_gap += s.rai_gap_actual;
-    m.max_rai_field = std::max(m.max_rai_field, s.rai_field_actual);
-    m.mean_rai_field += s.rai_field_actual;
-    m.max_rai_gap_predicted = std::max(m.max_rai_gap_predicted, s.rai_gap_predicted);
-    m.mean_rai_gap_predicted += s.rai_gap_predicted;
-    if (std::isfinite(s.gap_m)) m.min_gap_m = std::min(m.min_gap_m, s.gap_m);
-    m.min_ttc_s = std::min(m.min_ttc_s, s.ttc_s);
-    m.min_thw_s = std::min(m.min_thw_s, s.thw_s);
-    m.max_drac_mps2 = std::max(m.max_drac_mps2, s.drac_mps2);
-    speed_sum += ego_row.point.speed_mps;
-    solve_ms.push_back(s.solve_ms);
-    iterations.push_back(s.iterations);
-    if (l.stats.fallback != MpcFallback::kNone) {
-      ++m.fallbacks;
-      ++m.fallback_kinds[ToString(l.stats.fallback)];
-    }
-    if (!IsSolved(l.stats.status)) {
-      ++m.unsolved;
-      ++m.mpc_faults[ToString(l.stats.status)];
-    }
-    if (l.prediction_faults > 0) ++m.prediction_fault_steps;
+    MeasureTraffic(recording, k, s);
+    CopyControllerLog(recording.log[k], s);
+    ForecastErrors(recording, k, s, final_errors);
+    AccumulateStep(s, recording.log[k], m);
+    speed_sum += run.episode.rows[instants[k].begin].point.speed_mps;
     run.steps.push_back(std::move(s));
   }
-  // Longitudinal deceleration of the applied acceleration command (the plant holds it); its
-  // jerk and chatter: CommandSmoothness.
-  for (const StepRecord& s : run.steps) m.max_decel_mps2 = std::max(m.max_decel_mps2, -s.command.accel_mps2);
-  const double n = std::max<std::size_t>(run.steps.size(), 1);
   m.collision = run.episode.ego_collided;
-  m.mean_rai_gap /= n;
-  m.mean_rai_field /= n;
-  m.mean_rai_gap_predicted /= n;
-  m.mean_speed_mps = speed_sum / n;
-  if (!ade_all.empty()) {
-    double sum = 0;
-    for (double a : ade_all) sum += a;
-    m.prediction_ade_m = sum / ade_all.size();
-  }
-  if (!fde_all.empty()) {
-    double sum = 0;
-    for (double f : fde_all) sum += f;
-    m.prediction_fde_m = sum / fde_all.size();
-  }
-  // Solve times and iteration counts are always finite; an episode without MPC solves has no median (NaN).
-  constexpr double kNoSolves = std::numeric_limits<double>::quiet_NaN();
-  m.solve_ms_median = Quantile(solve_ms, 0.5, NonFinite::kKeep, kNoSolves);
-  m.solve_ms_p99 = Quantile(solve_ms, 0.99, NonFinite::kKeep, kNoSolves);
-  m.solve_ms_max = solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end());
-  m.solve_ms_p999 = Quantile(solve_ms, 0.999, NonFinite::kKeep, kNoSolves);
-  const double period_ms = 1e3 * dt;  // the control period (the plant runs at the scenario's step)
-  m.steps_over_half_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > 0.5 * period_ms; }));
-  m.steps_over_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > period_ms; }));
-  m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
+  SummariseSteps(run.steps, speed_sum, final_errors, scenario.time_step_s, m);
   run.log = controller.TakeLog();  // moved, not copied: every step's forecasts and plan
   m.lane_change_aborts = controller.aborts();
-  LaneChangeMetrics(scenario, road, options.lane_centre_tolerance_m, run.steps, controller.aborts(), m);
-  CommandSmoothness(run.steps, dt, m);
+  LaneChangeMetrics(scenario, Highway(scenario.road), options.lane_centre_tolerance_m, run.steps, controller.aborts(), m);
+  CommandSmoothness(run.steps, scenario.time_step_s, m);
   EfficiencyMetrics(scenario, run.steps, m);
   m.termination = run.episode.termination;
   m.left_road = run.episode.left_road;
