@@ -66,45 +66,49 @@ namespace {
 
 constexpr double kLeaderSampleStep_s = 0.1;  // samples of the leader's constant-speed track
 
-}  // namespace
+ComfortFigures HumanFigures(const HumanLaneChange& h) {
+  ComfortFigures c;
+  c.duration_s = h.duration_s;
+  c.distance_m = h.distance_m;
+  c.peak_lat_acc_mps2 = h.peak_lat_acc_mps2;
+  c.rms_lat_acc_mps2 = h.rms_lat_acc_mps2;
+  c.peak_lat_jerk_mps3 = h.peak_lat_jerk_mps3;
+  c.rms_lat_jerk_mps3 = h.rms_lat_jerk_mps3;
+  return c;
+}
 
-PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
-  options.Validate();
-  PlannedComparison out;
-  out.human.duration_s = h.duration_s;
-  out.human.distance_m = h.distance_m;
-  out.human.peak_lat_acc_mps2 = h.peak_lat_acc_mps2;
-  out.human.rms_lat_acc_mps2 = h.rms_lat_acc_mps2;
-  out.human.peak_lat_jerk_mps3 = h.peak_lat_jerk_mps3;
-  out.human.rms_lat_jerk_mps3 = h.rms_lat_jerk_mps3;
+// The human's change as a two-lane road (lane width = its lateral offset) and the request of a
+// planned change from the human's start: local x from the human's start (vehicle centre = front
+// centre - L/2), y as recorded.
+struct LocalScene {
+  Highway road;
+  LaneChangeRequest request;
+};
 
-  // Local frame: x from the human's start (vehicle centre = front centre - L/2), y as recorded.
-  const double half_len = 0.5 * track.geometry.length_m;
-  const double x_origin = h.start_x_m;
-  for (std::size_t i = h.start_index; i <= h.end_index && i < track.size(); ++i)
-    out.human_path.push_back({track.dt_s * static_cast<double>(i - h.start_index), track.x_m[i] - x_origin, track.y_m[i]});
-
+LocalScene SceneOf(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
   const double offset = h.end_y_m - h.start_y_m;
   HighwayParameters hp;
   hp.lane_count = 2;
   hp.lane_width_m = std::abs(offset);
-  const int source = offset > 0 ? 1 : 2, target = offset > 0 ? 2 : 1;
   hp.first_lane_center_y_m = offset > 0 ? h.start_y_m : h.end_y_m;
   hp.reference_y_m = hp.first_lane_center_y_m;
-  const Highway road(hp);
-
   LaneChangeRequest req;
   req.ego.t_s = 0.0;
-  req.ego.x_m = -half_len;  // centre; the front is at the local origin
+  req.ego.x_m = -0.5 * track.geometry.length_m;  // centre; the front is at the local origin
   req.ego.y_m = h.start_y_m;
   req.ego.heading_rad = std::clamp(h.start_heading_rad, -1.0, 1.0);
   req.ego.speed_mps = h.start_speed_mps;
   req.ego_geometry = options.vehicle.geometry;
-  req.source_lane = source;
-  req.target_lane = target;
+  req.source_lane = offset > 0 ? 1 : 2;
+  req.target_lane = offset > 0 ? 2 : 1;
   req.planned_accel_mps2 = 0.0;
+  return {Highway(hp), req};
+}
 
-  std::vector<VehicleTrack> obstacles;
+// The plan with the recorded leader (at constant speed) when there is one; without it when that
+// gap is rejected. `obstacles` keeps what the accepted plan was made against.
+LaneChangePlan PlanAgainstLeader(const LocalScene& scene, const HumanLaneChange& h, const LaneChangeComparisonOptions& options,
+                                 std::vector<VehicleTrack>& obstacles, PlannedComparison& out) {
   const double horizon = options.planner.max_start_delay_s + options.planner.max_duration_s + options.tail_s + 5.0;
   if (std::isfinite(h.leader_gap_m) && std::isfinite(h.leader_speed_mps)) {
     VehicleGeometry lg;
@@ -114,32 +118,26 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
                                            std::max(0.0, h.leader_speed_mps), lg, horizon, kLeaderSampleStep_s));
     out.leader_constrained = true;
   }
-  const LaneChangePlanner planner(options.planner, DefaultSafeDistanceModel(), road);
-  LaneChangePlan plan = planner.Plan(req, obstacles);
+  const LaneChangePlanner planner(options.planner, DefaultSafeDistanceModel(), scene.road);
+  LaneChangePlan plan = planner.Plan(scene.request, obstacles);
   if (!plan.accepted() && out.leader_constrained) {
     out.gap_rejected_with_leader = plan.status == LaneChangePlanStatus::kGapRejected;
     obstacles.clear();
-    plan = planner.Plan(req, obstacles);
+    plan = planner.Plan(scene.request, obstacles);
   }
-  out.status = ToString(plan.status);
-  out.message = plan.message;
-  if (!plan.accepted()) return out;
-  out.planned = true;
-  out.plan = PlanComfort(plan, options.comfort_sample_step_s);
-  const LaneChangeReference& ref = *plan.reference;
-  for (int k = 0;; ++k) {
-    const double t = std::min(plan.start_time_s + 0.1 * k, plan.end_time_s);
-    const ReferencePoint p = ref.Sample(t);
-    out.planned_path.push_back({t, p.x_m + half_len, p.y_m});
-    if (t >= plan.end_time_s) break;
-  }
-  if (!options.closed_loop) return out;
+  return plan;
+}
 
-  // Closed loop: MPC on the CVODE plant, from the human's start state.
+// The MPC on the CVODE plant tracking the plan from the human's start state: path and time
+// errors, peak lateral acceleration, solver faults, and whether the target lane was reached.
+void TrackInClosedLoop(const LocalScene& scene, const LaneChangePlan& plan, const std::vector<VehicleTrack>& obstacles,
+                       const HumanLaneChange& h, double half_len, const LaneChangeComparisonOptions& options,
+                       PlannedComparison& out) {
+  const LaneChangeRequest& req = scene.request;
   MpcSettings s = options.mpc;
   s.ego_geometry = options.vehicle.geometry;
-  s.min_y_m = road.RightEdgeY() - options.road_margin_m + 0.5 * options.vehicle.geometry.width_m;
-  s.max_y_m = road.LeftEdgeY() + options.road_margin_m - 0.5 * options.vehicle.geometry.width_m;
+  s.min_y_m = scene.road.RightEdgeY() - options.road_margin_m + 0.5 * options.vehicle.geometry.width_m;
+  s.max_y_m = scene.road.LeftEdgeY() + options.road_margin_m - 0.5 * options.vehicle.geometry.width_m;
   NonlinearMpc mpc(DynamicBicycle(options.vehicle, options.mpc_model), s);
   VehicleState x0;
   x0.x_m = req.ego.x_m;
@@ -147,6 +145,7 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   x0.heading_rad = req.ego.heading_rad;
   x0.vx_mps = req.ego.speed_mps;
   EgoPlant plant(options.vehicle, x0, options.plant);
+  const LaneChangeReference& ref = *plan.reference;
   const CubicLaneChangeReference mpc_ref(ref, req.ego.speed_mps);
   const CubicLaneChangePath& path = ref.path();
   const double xs = ref.path_start_x_m(), ys = ref.path_start_y_m();
@@ -189,41 +188,74 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
     record(plant.state());
   }
   out.tracked = out.tracking.plant_ok;
-  // The simulated change measured like the human one.
-  std::vector<double> ysim;
-  for (const ComparisonSample& p : out.simulated_path) ysim.push_back(p.y_m);
-  if (out.tracked && ysim.size() >= static_cast<std::size_t>(2 * options.smoothing.half_window + 1)) {
-    const std::vector<double> ay = SavitzkyGolay(ysim, period, 2, options.smoothing);
-    const std::vector<double> jy = options.smoothing.order >= 3 ? SavitzkyGolay(ysim, period, 3, options.smoothing)
-                                                                : std::vector<double>(ysim.size(), 0.0);
-    ComfortFigures& c = out.tracked_comfort;
-    c.duration_s = out.plan.duration_s;
-    c.distance_m = out.plan.distance_m;
-    double sa = 0.0, sj = 0.0;
-    int cnt = 0;
-    for (std::size_t i = 0; i < ysim.size(); ++i) {
-      const double t = out.simulated_path[i].t_s;
-      if (t < plan.start_time_s - 1e-9 || t > plan.end_time_s + 1e-9) continue;
-      c.peak_lat_acc_mps2 = std::max(c.peak_lat_acc_mps2, std::abs(ay[i]));
-      c.peak_lat_jerk_mps3 = std::max(c.peak_lat_jerk_mps3, std::abs(jy[i]));
-      sa += ay[i] * ay[i];
-      sj += jy[i] * jy[i];
-      ++cnt;
-    }
-    c.rms_lat_acc_mps2 = std::sqrt(sa / std::max(1, cnt));
-    c.rms_lat_jerk_mps3 = std::sqrt(sj / std::max(1, cnt));
-  }
   const double n = std::max(1, out.tracking.steps);
   out.tracking.lateral_rms_m = std::sqrt(se / n);
   out.tracking.heading_rms_rad = std::sqrt(sh / n);
   out.tracking.lateral_time_rms_m = std::sqrt(s_time / n);
-  const double target_y = h.end_y_m;
-  out.tracking.final_lateral_error_m = std::abs(plant.state().y_m - target_y);
+  out.tracking.final_lateral_error_m = std::abs(plant.state().y_m - h.end_y_m);
   out.tracking.reached_target = out.tracking.plant_ok &&
                                 out.tracking.final_lateral_error_m < options.target_tolerance_m &&
                                 plant.state().x_m >= ref.path_start_x_m() + path.length_m();
   out.tracking.mean_solve_ms = 1e3 * solve_s / std::max(1, steps);
-  return out;
 }
 
+// The simulated change measured like the human one (Savitzky-Golay derivatives over the plan's
+// window), when it was tracked and long enough for the filter.
+void MeasureTrackedComfort(const LaneChangePlan& plan, const LaneChangeComparisonOptions& options, PlannedComparison& out) {
+  std::vector<double> ysim;
+  for (const ComparisonSample& p : out.simulated_path) ysim.push_back(p.y_m);
+  if (!out.tracked || ysim.size() < static_cast<std::size_t>(2 * options.smoothing.half_window + 1)) return;
+  const double period = options.plant.period_s;
+  const std::vector<double> ay = SavitzkyGolay(ysim, period, 2, options.smoothing);
+  const std::vector<double> jy = options.smoothing.order >= 3 ? SavitzkyGolay(ysim, period, 3, options.smoothing)
+                                                              : std::vector<double>(ysim.size(), 0.0);
+  ComfortFigures& c = out.tracked_comfort;
+  c.duration_s = out.plan.duration_s;
+  c.distance_m = out.plan.distance_m;
+  double sa = 0.0, sj = 0.0;
+  int cnt = 0;
+  for (std::size_t i = 0; i < ysim.size(); ++i) {
+    const double t = out.simulated_path[i].t_s;
+    if (t < plan.start_time_s - 1e-9 || t > plan.end_time_s + 1e-9) continue;
+    c.peak_lat_acc_mps2 = std::max(c.peak_lat_acc_mps2, std::abs(ay[i]));
+    c.peak_lat_jerk_mps3 = std::max(c.peak_lat_jerk_mps3, std::abs(jy[i]));
+    sa += ay[i] * ay[i];
+    sj += jy[i] * jy[i];
+    ++cnt;
+  }
+  c.rms_lat_acc_mps2 = std::sqrt(sa / std::max(1, cnt));
+  c.rms_lat_jerk_mps3 = std::sqrt(sj / std::max(1, cnt));
+}
+
+}  // namespace
+
+// Phases: the human's figures and path, the scene in local coordinates, the plan (against the
+// recorded leader when it allows one), its comfort and path, then optionally the closed loop.
+PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
+  options.Validate();
+  PlannedComparison out;
+  out.human = HumanFigures(h);
+  const double half_len = 0.5 * track.geometry.length_m;
+  for (std::size_t i = h.start_index; i <= h.end_index && i < track.size(); ++i)
+    out.human_path.push_back({track.dt_s * static_cast<double>(i - h.start_index), track.x_m[i] - h.start_x_m, track.y_m[i]});
+
+  const LocalScene scene = SceneOf(track, h, options);
+  std::vector<VehicleTrack> obstacles;
+  const LaneChangePlan plan = PlanAgainstLeader(scene, h, options, obstacles, out);
+  out.status = ToString(plan.status);
+  out.message = plan.message;
+  if (!plan.accepted()) return out;
+  out.planned = true;
+  out.plan = PlanComfort(plan, options.comfort_sample_step_s);
+  for (int k = 0;; ++k) {
+    const double t = std::min(plan.start_time_s + 0.1 * k, plan.end_time_s);
+    const ReferencePoint p = plan.reference->Sample(t);
+    out.planned_path.push_back({t, p.x_m + half_len, p.y_m});
+    if (t >= plan.end_time_s) break;
+  }
+  if (!options.closed_loop) return out;
+  TrackInClosedLoop(scene, plan, obstacles, h, half_len, options, out);
+  MeasureTrackedComfort(plan, options, out);
+  return out;
+}
 }  // namespace safelane
