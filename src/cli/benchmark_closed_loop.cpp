@@ -220,7 +220,20 @@ void PrintSweepTables(const nlohmann::json& out, const std::vector<std::string>&
   }
 }
 
-int RunBenchmark(const ClosedLoopBenchOptions& o) {
+// What defines a sweep, checked before any episode runs or any file is written: the family, the
+// variants, the effective configuration, and the identity a journal must match to be resumed.
+struct PreparedSweep {
+  Scenario base;
+  std::vector<std::string> variants;
+  ComparisonOptions comparison;
+  ShardSpec shard;
+  nlohmann::json scenario_definition;
+  nlohmann::json config;  ///< {"closed_loop": ...}: recorded, and part of the identity
+  SweepIdentity id;
+};
+
+// The flags' values, and the shard they name.
+ShardSpec ValidateSweepFlags(const ClosedLoopBenchOptions& o) {
   if (o.episodes < 1 || o.episodes > 1000000) throw InvalidParameter("--episodes", "must be in [1, 1000000]");
   if (o.jobs < 1 || o.jobs > 256) throw InvalidParameter("--jobs", "must be in [1, 256]");
   if (o.seed < 0) throw InvalidParameter("--seed", "must be >= 0");
@@ -232,14 +245,18 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   if (o.json_path.empty() && o.resume) throw InvalidParameter("--resume", "needs --json FILE (the journal is FILE.partial.jsonl)");
   if (o.json_path.empty() && o.max_new_episodes > 0)
     throw InvalidParameter("--max-new-episodes", "needs --json FILE (the journal keeps the episodes run)");
+  return shard;
+}
+
+// The family, shortened to --duration when given. Its members must fit in the shorter episode
+// (its lane request and events): the first member is drawn now, so that a duration too short is
+// refused with the reason before any episode runs or any file is written.
+Scenario ResolveFamily(const ClosedLoopBenchOptions& o) {
   Scenario base = ResolveScenario(o.scenario);
   if (!base.family) throw InvalidParameter("--scenario", "scenario \"" + base.name + "\" has no randomised family");
   if (o.duration_s > 0.0) {
     if (o.duration_s < base.time_step_s) throw InvalidParameter("--duration", "must be at least one time step");
     base.duration_s = o.duration_s;
-    // The family's members must fit in the shorter episode (its lane request and events): the
-    // first member is drawn now, so that a duration too short is refused with the reason before
-    // any episode runs or any file is written.
     try {
       SampleScenario(base, static_cast<std::uint64_t>(o.seed));
     } catch (const InputError& e) {
@@ -247,43 +264,48 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
                                                " s: " + e.what());
     }
   }
-  const std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
+  return base;
+}
+
+PreparedSweep PrepareSweep(const ClosedLoopBenchOptions& o) {
+  PreparedSweep p;
+  p.shard = ValidateSweepFlags(o);
+  p.base = ResolveFamily(o);
+  p.variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
   if (o.config) o.config->Check();
-  ComparisonOptions copt = o.comparison;
-  copt.models = o.models;
-  copt.Validate();
-  for (const std::string& v : variants)
+  p.comparison = o.comparison;
+  p.comparison.models = o.models;
+  p.comparison.Validate();
+  for (const std::string& v : p.variants)
     if (v != "oracle") MakePredictor(VariantPredictorName(v, o.models));  // fail now on a missing model
 
-  const nlohmann::json scenario_definition = ScenarioToJson(base);
-  SweepIdentity id;
-  id.scenario = base.name;
-  id.seed = o.seed;
-  id.episodes = o.episodes;
-  id.variants = variants;
-  id.models = o.models;
-  id.commit = GetBuildInfo().commit;
+  p.scenario_definition = ScenarioToJson(p.base);
+  p.id.scenario = p.base.name;
+  p.id.seed = o.seed;
+  p.id.episodes = o.episodes;
+  p.id.variants = p.variants;
+  p.id.models = o.models;
+  p.id.commit = GetBuildInfo().commit;
   // The effective configuration (docs/configuration.md): recorded in the result, and part of
   // the sweep's identity, so a journal of another configuration is not resumed.
-  const nlohmann::json config = {{"closed_loop", ConfigToJson(copt)}};
-  id.SetConfig({{"scenario_definition", scenario_definition}, {"models", o.models}, {"variants", variants},
-                {"config", config}});
+  p.config = {{"closed_loop", ConfigToJson(p.comparison)}};
+  p.id.SetConfig({{"scenario_definition", p.scenario_definition}, {"models", o.models}, {"variants", p.variants},
+                  {"config", p.config}});
+  return p;
+}
 
-  MpiSession mpi;
-  if (mpi.size() > 1 && o.jobs > 1)
-    throw InvalidParameter("--jobs", "under mpirun every rank is one process: use mpirun -np K instead of --jobs");
-  const auto start = std::chrono::steady_clock::now();
-  std::optional<SweepJournal> journal;
-  std::map<int, nlohmann::json> done;
-  std::vector<int> todo;
+// Rank 0 opens (or resumes) the journal and lists the shard's episodes still to run; under MPI
+// the list reaches every rank. False when rank 0 failed (it reports why).
+bool PlanEpisodes(const ClosedLoopBenchOptions& o, const PreparedSweep& p, MpiSession& mpi,
+                  std::optional<SweepJournal>& journal, std::map<int, nlohmann::json>& done, std::vector<int>& todo) {
   bool failed = false;
   if (mpi.rank() == 0) {
     try {
       if (!o.json_path.empty()) {
-        journal.emplace(o.json_path + ".partial.jsonl", id, shard, o.resume);
+        journal.emplace(o.json_path + ".partial.jsonl", p.id, p.shard, o.resume);
         done = journal->recorded();
       }
-      for (int i : shard.Episodes(o.episodes))
+      for (int i : p.shard.Episodes(o.episodes))
         if (!done.count(i)) todo.push_back(i);
       if (o.max_new_episodes > 0 && static_cast<int>(todo.size()) > o.max_new_episodes) todo.resize(o.max_new_episodes);
     } catch (...) {
@@ -296,28 +318,20 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
   }
 #ifdef SAFELANE_WITH_MPI
   if (mpi.size() > 1) mpi.Broadcast(todo, failed);
+#else
+  (void)mpi;
 #endif
-  if (failed) return kExitFailure;  // rank 0 reports why
-  const std::size_t resumed = done.size(), expected = shard.Episodes(o.episodes).size();
-  const auto run_episode = [&](int i) { return RunEpisodeLine(base, i, o, variants, copt); };
-  const bool tty = !o.quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
-  std::size_t new_done = 0;
-  const auto on_record = [&](nlohmann::json j) {
-    const int episode = j.at("episode").get<int>();
-    if (journal) journal->Append(j);
-    done[episode] = std::move(j);
-    ++new_done;
-    if (tty) {
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double left = el / new_done * (todo.size() - new_done);
-      std::fprintf(stderr, "\r%s: %zu/%zu episodes, %.0f s elapsed, ~%.0f s left   ", base.name.c_str(), done.size(),
-                   expected, el, left);
-    }
-  };
-  int jobs = 1;
+  return !failed;
+}
+
+// Runs the episodes of `todo`: under MPI rank r runs todo[r], todo[r + K], ... in its own
+// process and rank 0 also receives the others' records; else in `o.jobs` worker processes.
+// Returns the number of worker processes (1 under MPI).
+int RunEpisodes(const ClosedLoopBenchOptions& o, const std::vector<int>& todo, MpiSession& mpi,
+                const std::function<std::string(int)>& run_episode,
+                const std::function<void(nlohmann::json)>& on_record) {
   if (mpi.size() > 1) {
 #ifdef SAFELANE_WITH_MPI
-    // Rank r runs todo[r], todo[r + K], ... in its own process; rank 0 also journals what arrives.
     int ranks_done = 0;
     const auto on_text = [&](const std::string& text) { on_record(nlohmann::json::parse(text)); };
     for (std::size_t k = static_cast<std::size_t>(mpi.rank()); k < todo.size(); k += static_cast<std::size_t>(mpi.size())) {
@@ -331,14 +345,75 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     }
     if (mpi.rank() != 0) {
       mpi.Send("", MpiSession::kTagDone);
-      return kExitOk;  // rank 0 writes the result
+      return 1;
     }
     mpi.Receive(true, ranks_done, on_text);
 #endif
-  } else if (!todo.empty()) {
-    jobs = std::min<int>(o.jobs, static_cast<int>(todo.size()));
-    RunInWorkers(todo, jobs, run_episode, on_record);
+    return 1;
   }
+  if (todo.empty()) return 1;
+  const int jobs = std::min<int>(o.jobs, static_cast<int>(todo.size()));
+  RunInWorkers(todo, jobs, run_episode, on_record);
+  return jobs;
+}
+
+// How the sweep ran: processes, shard, resumed and new episodes, wall time, and the peak resident
+// memory [KiB, Linux ru_maxrss] of this process and of the largest finished worker.
+nlohmann::json ExecutionJson(int jobs, const MpiSession& mpi, const ShardSpec& shard, std::size_t resumed,
+                             std::size_t new_done, double wall_s) {
+  rusage self{}, children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  return {{"jobs", jobs},
+          {"mpi_ranks", mpi.size()},
+          {"shard", shard.ToString()},
+          {"resumed_episodes", resumed},
+          {"new_episodes", new_done},
+          {"wall_s", wall_s},
+          {"peak_rss_kib", self.ru_maxrss},
+          {"peak_rss_kib_workers", children.ru_maxrss}};
+}
+
+// The records as a result file (a shard's partial result, or the aggregated sweep) and as CSV;
+// the journal goes once both are written.
+void WriteSweepFiles(const std::string& json_path, const std::string& text, const std::vector<std::string>& variants,
+                     const std::map<int, nlohmann::json>& done, std::optional<SweepJournal>& journal) {
+  WriteFileAtomically(EpisodeRecordsCsvPath(json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
+  WriteFileAtomically(json_path, [&](std::ostream& os) { os << text; });
+  if (journal) journal->Remove();
+}
+
+// Phases: the sweep prepared and checked, the episodes planned (journal, resume, shard), run
+// (workers or MPI ranks) and journalled as they arrive, then the shard's partial result or the
+// aggregated sweep written and its tables printed.
+int RunBenchmark(const ClosedLoopBenchOptions& o) {
+  PreparedSweep p = PrepareSweep(o);
+  MpiSession mpi;
+  if (mpi.size() > 1 && o.jobs > 1)
+    throw InvalidParameter("--jobs", "under mpirun every rank is one process: use mpirun -np K instead of --jobs");
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<SweepJournal> journal;
+  std::map<int, nlohmann::json> done;
+  std::vector<int> todo;
+  if (!PlanEpisodes(o, p, mpi, journal, done, todo)) return kExitFailure;  // rank 0 reports why
+  const std::size_t resumed = done.size(), expected = p.shard.Episodes(o.episodes).size();
+  const bool tty = !o.quiet && isatty(STDERR_FILENO) && mpi.rank() == 0;
+  std::size_t new_done = 0;
+  const auto on_record = [&](nlohmann::json j) {
+    const int episode = j.at("episode").get<int>();
+    if (journal) journal->Append(j);
+    done[episode] = std::move(j);
+    ++new_done;
+    if (tty) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double left = el / new_done * (todo.size() - new_done);
+      std::fprintf(stderr, "\r%s: %zu/%zu episodes, %.0f s elapsed, ~%.0f s left   ", p.base.name.c_str(), done.size(),
+                   expected, el, left);
+    }
+  };
+  const int jobs = RunEpisodes(o, todo, mpi,
+                               [&](int i) { return RunEpisodeLine(p.base, i, o, p.variants, p.comparison); }, on_record);
+  if (mpi.rank() != 0) return kExitOk;  // rank 0 writes the result
   if (tty) std::fprintf(stderr, "\n");
   if (new_done != todo.size())
     throw std::runtime_error("only " + std::to_string(new_done) + " of " + std::to_string(todo.size()) +
@@ -347,65 +422,48 @@ int RunBenchmark(const ClosedLoopBenchOptions& o) {
     std::fprintf(stderr,
                  "%s: stopped after %zu new episode(s) (--max-new-episodes): %zu of %zu recorded in %s; run again with "
                  "--resume to continue. No result file is written until the sweep is complete.\n",
-                 base.name.c_str(), new_done, done.size(), expected, journal->path().c_str());
+                 p.base.name.c_str(), new_done, done.size(), expected, journal->path().c_str());
     return kExitFailure;
   }
 
   const nlohmann::json provenance = ProvenanceJson();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  // Peak resident memory [KiB, Linux ru_maxrss]: this process, and the largest finished worker.
-  rusage self{}, children{};
-  getrusage(RUSAGE_SELF, &self);
-  getrusage(RUSAGE_CHILDREN, &children);
-  const nlohmann::json execution = {{"jobs", jobs},
-                                    {"mpi_ranks", mpi.size()},
-                                    {"shard", shard.ToString()},
-                                    {"resumed_episodes", resumed},
-                                    {"new_episodes", new_done},
-                                    {"wall_s", wall_s},
-                                    {"peak_rss_kib", self.ru_maxrss},
-                                    {"peak_rss_kib_workers", children.ru_maxrss}};
+  const nlohmann::json execution = ExecutionJson(jobs, mpi, p.shard, resumed, new_done, wall_s);
   std::vector<std::string> errors;
   for (const auto& [i, j] : done)
     if (j.contains("error")) errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
-  if (!shard.whole()) {
-    nlohmann::json part = ShardResultJson(id, shard, scenario_definition, done, provenance, execution);
-    part["config"] = config;
-    part["depends_on_wall_clock"] = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
-    WriteFileAtomically(EpisodeRecordsCsvPath(o.json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
-    WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << part.dump(1) << '\n'; });
-    if (journal) journal->Remove();
+  // A wall-clock limit on the MPC (closed_loop.controller.mpc.ipopt.max_wall_time_s) makes the
+  // episodes depend on the machine's speed; time-limited steps are in each variant's mpc_faults.
+  const bool depends_on_wall_clock = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
+  if (!p.shard.whole()) {
+    nlohmann::json part = ShardResultJson(p.id, p.shard, p.scenario_definition, done, provenance, execution);
+    part["config"] = p.config;
+    part["depends_on_wall_clock"] = depends_on_wall_clock;
+    WriteSweepFiles(o.json_path, part.dump(1) + '\n', p.variants, done, journal);
     if (!o.quiet) {
       std::printf("%s, shard %s: %zu of %d episodes (seed %lld), %.1f s -> %s (combine with safelane merge)\n",
-                  base.name.c_str(), shard.ToString().c_str(), done.size(), o.episodes, o.seed, wall_s,
+                  p.base.name.c_str(), p.shard.ToString().c_str(), done.size(), o.episodes, o.seed, wall_s,
                   o.json_path.c_str());
       for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
     }
     return errors.empty() ? kExitOk : kExitFailure;
   }
-  nlohmann::json out = AggregateSweep(id, scenario_definition, done);
+  nlohmann::json out = AggregateSweep(p.id, p.scenario_definition, done);
   out["provenance"] = provenance;
-  out["config"] = config;  // rerun: --config <this file> with the same flags
-  // A wall-clock limit on the MPC (closed_loop.controller.mpc.ipopt.max_wall_time_s) makes the
-  // episodes depend on the machine's speed; time-limited steps are in each variant's mpc_faults.
-  out["depends_on_wall_clock"] = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
+  out["config"] = p.config;  // rerun: --config <this file> with the same flags
+  out["depends_on_wall_clock"] = depends_on_wall_clock;
   out["execution"] = execution;
   out["wall_s"] = wall_s;
-  if (!o.json_path.empty()) {
-    WriteFileAtomically(EpisodeRecordsCsvPath(o.json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
-    WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << SweepResultText(out); });
-    if (journal) journal->Remove();
-  }
+  if (!o.json_path.empty()) WriteSweepFiles(o.json_path, SweepResultText(out), p.variants, done, journal);
   if (!o.quiet) {
-    std::printf("%s, %d episodes (seed %lld), %d process(es)%s, %.1f s\n", base.name.c_str(), o.episodes, o.seed,
+    std::printf("%s, %d episodes (seed %lld), %d process(es)%s, %.1f s\n", p.base.name.c_str(), o.episodes, o.seed,
                 mpi.size() > 1 ? mpi.size() : jobs, mpi.size() > 1 ? " (MPI ranks)" : "", wall_s);
     if (resumed > 0) std::printf("resumed: %zu episode(s) from the journal, %zu run now\n", resumed, new_done);
-    PrintSweepTables(out, variants);
+    PrintSweepTables(out, p.variants);
     for (const std::string& e : errors) std::printf("error: %s\n", e.c_str());
   }
   return errors.empty() ? kExitOk : kExitFailure;
 }
-
 }  // namespace
 
 static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CLI::App& app, Runner& run) {
