@@ -149,6 +149,55 @@ std::vector<Crossing> DwellCrossings(const std::vector<int>& lane, std::size_t d
 
 }  // namespace
 
+namespace {
+
+// Peak and RMS lateral acceleration and jerk of the smoothed track over [s, e].
+void LateralComfort(const DetectionResult& res, std::size_t s, std::size_t e, HumanLaneChange& h) {
+  double sa = 0.0, sj = 0.0;
+  for (std::size_t i = s; i <= e; ++i) {
+    h.peak_lat_acc_mps2 = std::max(h.peak_lat_acc_mps2, std::abs(res.ay_mps2[i]));
+    h.peak_lat_jerk_mps3 = std::max(h.peak_lat_jerk_mps3, std::abs(res.jy_mps3[i]));
+    sa += res.ay_mps2[i] * res.ay_mps2[i];
+    sj += res.jy_mps3[i] * res.jy_mps3[i];
+  }
+  const double cnt = static_cast<double>(e - s + 1);
+  h.rms_lat_acc_mps2 = std::sqrt(sa / cnt);
+  h.rms_lat_jerk_mps3 = std::sqrt(sj / cnt);
+}
+
+// The leader at the start s: its gap, and its speed from v + d(gap)/dt by a least-squares line
+// over +- leader_speed_window_s, only when the gap exists throughout and does not jump (a jump
+// means another leader).
+void LeaderAtStart(const LateralTrack& track, std::size_t s, const std::vector<double>& vx,
+                   const LaneChangeDetectorOptions& options, HumanLaneChange& h) {
+  if (!std::isfinite(track.gap_m[s])) return;
+  const std::size_t n = track.size();
+  const double dt = track.dt_s;
+  h.leader_gap_m = track.gap_m[s];
+  const auto lw = static_cast<std::size_t>(std::llround(options.leader_speed_window_s / dt));
+  const std::size_t a = s > lw ? s - lw : 0, b = std::min(n - 1, s + lw);
+  bool ok = b > a;
+  constexpr double kMaxGapStepPerSample_m = 2.0;  // > 20 m/s relative speed: a new leader
+  for (std::size_t i = a; ok && i <= b; ++i) {
+    if (!std::isfinite(track.gap_m[i])) ok = false;
+    if (ok && i > a && std::abs(track.gap_m[i] - track.gap_m[i - 1]) > kMaxGapStepPerSample_m) ok = false;
+  }
+  if (!ok) return;
+  double st = 0, sg = 0, stt = 0, stg = 0;
+  const double m = static_cast<double>(b - a + 1);
+  for (std::size_t i = a; i <= b; ++i) {
+    const double t = dt * static_cast<double>(i - a);
+    st += t;
+    sg += track.gap_m[i];
+    stt += t * t;
+    stg += t * track.gap_m[i];
+  }
+  const double slope = (m * stg - st * sg) / (m * stt - st * st);
+  h.leader_speed_mps = vx[s] + slope;
+}
+
+}  // namespace
+
 DetectionResult DetectLaneChanges(const LateralTrack& track, const LaneChangeDetectorOptions& options) {
   options.Validate();
   track.Validate();
@@ -230,43 +279,8 @@ DetectionResult DetectLaneChanges(const LateralTrack& track, const LaneChangeDet
     h.start_heading_rad = std::atan2(res.vy_mps[s], vx[s]);
     h.start_speed_mps = std::hypot(vx[s], res.vy_mps[s]);
     h.mean_accel_mps2 = h.duration_s > 0.0 ? (vx[e] - vx[s]) / h.duration_s : 0.0;
-    double sa = 0.0, sj = 0.0;
-    for (std::size_t i = s; i <= e; ++i) {
-      h.peak_lat_acc_mps2 = std::max(h.peak_lat_acc_mps2, std::abs(res.ay_mps2[i]));
-      h.peak_lat_jerk_mps3 = std::max(h.peak_lat_jerk_mps3, std::abs(res.jy_mps3[i]));
-      sa += res.ay_mps2[i] * res.ay_mps2[i];
-      sj += res.jy_mps3[i] * res.jy_mps3[i];
-    }
-    const double cnt = static_cast<double>(e - s + 1);
-    h.rms_lat_acc_mps2 = std::sqrt(sa / cnt);
-    h.rms_lat_jerk_mps3 = std::sqrt(sj / cnt);
-    // Leader: the gap at the start; its speed from v + d(gap)/dt by a least-squares line over
-    // +- leader_speed_window_s, only when the gap exists throughout and does not jump (a jump
-    // means another leader).
-    if (std::isfinite(track.gap_m[s])) {
-      h.leader_gap_m = track.gap_m[s];
-      const auto lw = static_cast<std::size_t>(std::llround(options.leader_speed_window_s / dt));
-      const std::size_t a = s > lw ? s - lw : 0, b = std::min(n - 1, s + lw);
-      bool ok = b > a;
-      constexpr double kMaxGapStepPerSample_m = 2.0;  // > 20 m/s relative speed: a new leader
-      for (std::size_t i = a; ok && i <= b; ++i) {
-        if (!std::isfinite(track.gap_m[i])) ok = false;
-        if (ok && i > a && std::abs(track.gap_m[i] - track.gap_m[i - 1]) > kMaxGapStepPerSample_m) ok = false;
-      }
-      if (ok) {
-        double st = 0, sg = 0, stt = 0, stg = 0;
-        const double m = static_cast<double>(b - a + 1);
-        for (std::size_t i = a; i <= b; ++i) {
-          const double t = dt * static_cast<double>(i - a);
-          st += t;
-          sg += track.gap_m[i];
-          stt += t * t;
-          stg += t * track.gap_m[i];
-        }
-        const double slope = (m * stg - st * sg) / (m * stt - st * st);
-        h.leader_speed_mps = vx[s] + slope;
-      }
-    }
+    LateralComfort(res, s, e, h);
+    LeaderAtStart(track, s, vx, options, h);
     res.changes.push_back(h);
   }
   return res;

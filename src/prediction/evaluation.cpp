@@ -109,24 +109,24 @@ EvaluationResult FinishEvaluation(const EvaluationSums& sums, const std::vector<
   return r;
 }
 
-EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o) {
-  const auto start = std::chrono::steady_clock::now();
-  if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
-    throw std::invalid_argument("Evaluate: shard " + std::to_string(o.shard_index) + " of " + std::to_string(o.shard_count));
-  const int H = d.options.history_steps, N = d.options.future_steps;
-  const double period = d.options.sample_period_s();
-  std::vector<double> times(N);
-  for (int k = 0; k < N; ++k) times[k] = (k + 1) * period;
-  // A track is in this shard by its vehicle id (non-negative remainder).
-  auto in_shard = [&](int track) {
-    const int id = d.tracks[track].vehicle_id;
-    return ((id % o.shard_count) + o.shard_count) % o.shard_count == o.shard_index;
-  };
+namespace {
 
+// A track is in the shard by its vehicle id (non-negative remainder).
+bool InShard(const Dataset& d, int track, const EvaluationOptions& o) {
+  const int id = d.tracks[track].vehicle_id;
+  return ((id % o.shard_count) + o.shard_count) % o.shard_count == o.shard_index;
+}
+
+// The trajectory errors of every window of the split and shard, predicted in batches of
+// o.batch_agents: squared error per horizon step, ADE and FDE sums.
+void AccumulateTrajectoryErrors(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o,
+                                EvaluationSums& sums) {
+  const int H = d.options.history_steps, N = d.options.future_steps;
+  std::vector<double> times(N);
+  for (int k = 0; k < N; ++k) times[k] = (k + 1) * d.options.sample_period_s();
   std::vector<int> windows;
   for (int w : d.Select(split, true, false))
-    if (in_shard(d.windows[w].track)) windows.push_back(w);
-  EvaluationSums sums;
+    if (InShard(d, d.windows[w].track, o)) windows.push_back(w);
   sums.squared_error_m2.assign(N, 0.0);
   const Highway highway(d.options.highway);
   for (std::size_t s = 0; s < windows.size(); s += o.batch_agents) {
@@ -157,56 +157,72 @@ EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int spli
     }
   }
   sums.samples = static_cast<long>(windows.size());
+}
 
-  sums.has_intention = predictor.has_intention();
-  if (sums.has_intention) {
-    // Lane-keeping samples: label known, no crossing within the margin either side.
-    std::vector<std::pair<int, int>> keep;
-    for (const Window& w : d.windows) {
-      if (split >= 0 && static_cast<int>(d.tracks[w.track].split) != split) continue;
-      if (!in_shard(w.track)) continue;
-      if (!w.label_known || w.label != Manoeuvre::kKeep) continue;
-      if (w.time_to_change_s >= 0 && w.time_to_change_s <= o.keep_margin_s) continue;
-      if (w.time_since_change_s >= 0 && w.time_since_change_s <= o.keep_margin_s) continue;
-      keep.emplace_back(w.track, w.present);
-    }
-    for (const auto& p : Intentions(predictor, d, keep, o.batch_agents)) {
-      const Manoeuvre m = ArgMax(p);
-      sums.keep_as_left += m == Manoeuvre::kLeft;
-      sums.keep_as_right += m == Manoeuvre::kRight;
-    }
-    sums.keep_samples = static_cast<long>(keep.size());
-    for (double lead : o.lead_times_s) {
-      std::vector<std::pair<int, int>> at;
-      std::vector<Manoeuvre> truth;
-      for (std::size_t ti = 0; ti < d.tracks.size(); ++ti) {
-        const ProcessedTrack& t = d.tracks[ti];
-        if (split >= 0 && static_cast<int>(t.split) != split) continue;
-        if (!in_shard(static_cast<int>(ti))) continue;
-        for (const LaneChange& c : t.changes) {
-          const double when = c.time_s - lead;
-          int idx = -1;
-          for (int k = 0; k < static_cast<int>(t.samples.size()); ++k)
-            if (t.samples[k].state.t_s <= when + 1e-6) idx = k;
-          if (idx < H - 1 || t.samples[idx].state.t_s < when - period - 1e-6) continue;
-          at.emplace_back(static_cast<int>(ti), idx);
-          truth.push_back(c.direction);
-        }
-      }
-      const std::vector<LaneChangeIntention> pred = Intentions(predictor, d, at, o.batch_agents);
-      EvaluationSums::Lead l;
-      l.lead_time_s = lead;
-      for (std::size_t i = 0; i < at.size(); ++i) {
-        const Manoeuvre p = ArgMax(pred[i]);
-        (truth[i] == Manoeuvre::kLeft ? l.left_changes : l.right_changes)++;
-        l.changes_as_left += p == Manoeuvre::kLeft;
-        l.changes_as_right += p == Manoeuvre::kRight;
-        if (p == truth[i]) (p == Manoeuvre::kLeft ? l.true_left : l.true_right)++;
-      }
-      sums.leads.push_back(l);
-    }
+// The intention head's counts: lane-keeping samples (label known, no crossing within the margin
+// either side) classified as changes, and at each lead time before a real change the predicted
+// manoeuvre against the true one.
+void AccumulateIntentionCounts(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o,
+                               EvaluationSums& sums) {
+  const int H = d.options.history_steps;
+  const double period = d.options.sample_period_s();
+  std::vector<std::pair<int, int>> keep;
+  for (const Window& w : d.windows) {
+    if (split >= 0 && static_cast<int>(d.tracks[w.track].split) != split) continue;
+    if (!InShard(d, w.track, o)) continue;
+    if (!w.label_known || w.label != Manoeuvre::kKeep) continue;
+    if (w.time_to_change_s >= 0 && w.time_to_change_s <= o.keep_margin_s) continue;
+    if (w.time_since_change_s >= 0 && w.time_since_change_s <= o.keep_margin_s) continue;
+    keep.emplace_back(w.track, w.present);
   }
-  EvaluationResult r = FinishEvaluation(sums, o.horizons_s, period);
+  for (const auto& p : Intentions(predictor, d, keep, o.batch_agents)) {
+    const Manoeuvre m = ArgMax(p);
+    sums.keep_as_left += m == Manoeuvre::kLeft;
+    sums.keep_as_right += m == Manoeuvre::kRight;
+  }
+  sums.keep_samples = static_cast<long>(keep.size());
+  for (double lead : o.lead_times_s) {
+    std::vector<std::pair<int, int>> at;
+    std::vector<Manoeuvre> truth;
+    for (std::size_t ti = 0; ti < d.tracks.size(); ++ti) {
+      const ProcessedTrack& t = d.tracks[ti];
+      if (split >= 0 && static_cast<int>(t.split) != split) continue;
+      if (!InShard(d, static_cast<int>(ti), o)) continue;
+      for (const LaneChange& c : t.changes) {
+        const double when = c.time_s - lead;
+        int idx = -1;
+        for (int k = 0; k < static_cast<int>(t.samples.size()); ++k)
+          if (t.samples[k].state.t_s <= when + 1e-6) idx = k;
+        if (idx < H - 1 || t.samples[idx].state.t_s < when - period - 1e-6) continue;
+        at.emplace_back(static_cast<int>(ti), idx);
+        truth.push_back(c.direction);
+      }
+    }
+    const std::vector<LaneChangeIntention> pred = Intentions(predictor, d, at, o.batch_agents);
+    EvaluationSums::Lead l;
+    l.lead_time_s = lead;
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      const Manoeuvre p = ArgMax(pred[i]);
+      (truth[i] == Manoeuvre::kLeft ? l.left_changes : l.right_changes)++;
+      l.changes_as_left += p == Manoeuvre::kLeft;
+      l.changes_as_right += p == Manoeuvre::kRight;
+      if (p == truth[i]) (p == Manoeuvre::kLeft ? l.true_left : l.true_right)++;
+    }
+    sums.leads.push_back(l);
+  }
+}
+
+}  // namespace
+
+EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
+    throw std::invalid_argument("Evaluate: shard " + std::to_string(o.shard_index) + " of " + std::to_string(o.shard_count));
+  EvaluationSums sums;
+  AccumulateTrajectoryErrors(predictor, d, split, o, sums);
+  sums.has_intention = predictor.has_intention();
+  if (sums.has_intention) AccumulateIntentionCounts(predictor, d, split, o, sums);
+  EvaluationResult r = FinishEvaluation(sums, o.horizons_s, d.options.sample_period_s());
   r.model = predictor.name();
   r.split = split < 0 ? "all" : ToString(static_cast<Split>(split));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
