@@ -117,41 +117,32 @@ MpcSettings MpcSettings::ReferenceProblem() {
 
 MpcSettings MpcSettings::ReferenceClosedLoop() {
   MpcSettings s = ReferenceProblem();
-  // Measured on the reference closed loop, idle machine (docs/mpc.md): the shifted primal-dual
-  // warm start with monotone mu and mu_init 1e-5 takes 7 iterations (median) and 6.7-6.8 ms,
-  // against 8.5 iterations and 8.1-8.8 ms with 1e-3 in the same runs; the primal warm start takes
-  // 10 iterations; adaptive mu needs fewer iterations (6) but more back-solves per iteration.
-  // With the slacks' pushes given (IpoptSettings::warm_start_slack_bound_push) the median is 5.5
-  // iterations, 6.7-7.0 ms; mu_init 1e-4 then takes 6, 1e-3 8, 1e-6 5.5 (730 in all against 780).
-  // Where the keep-out constraints become active the primal-dual attempt can run out of its
-  // iterations and the primal retry solves it (all 100 steps solved). Monotone mu keeps the t0
-  // solve at Ipopt's 8 iterations.
+  // The shifted primal-dual warm start with monotone mu from a small mu_init: fewer iterations
+  // and less time than a larger mu_init or a primal warm start; adaptive mu needs fewer
+  // iterations but more back-solves per iteration; monotone mu keeps the t0 solve at Ipopt's
+  // own iteration count (measured: docs/mpc.md, "Solving, warm starts, fallbacks" and "Real-time tails").
   s.ipopt.warm_start_multipliers = true;
   s.ipopt.warm_start_mu_init = 1e-5;
   // The primal-dual attempt's budget: 15 iterations instead of 10. Where the keep-out
-  // constraints are active (t = 4.2-4.3 s and 7.9-9.9 s of the benchmark's closed loop) the
-  // attempt at mu = 1e-5 takes short steps (the fraction-to-the-boundary rule near the active
-  // rows) and was 1-3 iterations short of converging at its 10th; the primal retry then started
-  // over from mu = 0.1 (8-14 more, 18-24 in all). With 15 it converges in 11-15 in all but 4 of
-  // the 100 steps: 632 iterations instead of 780, p90 13 instead of 23, median 6 either way.
-  // 13, 14, 16-18 give the same p90; 20 and more let the attempt wander in some steps, after which
-  // the retry took up to 185 iterations (docs/mpc.md, "Real-time tails").
+  // constraints are active the attempt at a small mu takes short steps (the
+  // fraction-to-the-boundary rule near the active rows) and ran out of iterations just short of
+  // converging, after which the primal retry started over from mu = 0.1; a much larger budget
+  // lets the attempt wander instead (docs/mpc.md, "Real-time tails").
   s.ipopt.warm_start_max_iter = 15;
   // With that budget, pushes of 1e-4 off the bounds (variables, multipliers, the inequality
-  // rows' slacks; IpoptSettings' default 1e-6, which the default problem keeps: 291 warm
-  // iterations against 333 with 1e-4) give the attempt room for longer steps: 610 iterations
-  // instead of 632, p90 11 instead of 13, p99 25 instead of 28, median 6 either way (steps
-  // that took 1 iteration take 2); 3e-5 and 3e-4-1e-3 give p90 11-12, p99 25-28.
+  // rows' slacks; IpoptSettings' default 1e-6, which the default problem keeps because it does
+  // better with it) give the attempt room for longer steps; steps that took 1 iteration take 2
+  // (docs/mpc.md, "Real-time tails").
   s.ipopt.warm_start_bound_push = 1e-4;
   s.ipopt.warm_start_bound_frac = 1e-4;
   s.ipopt.warm_start_mult_bound_push = 1e-4;
   s.ipopt.warm_start_slack_bound_push = 1e-4;
   s.ipopt.warm_start_slack_bound_frac = 1e-4;
-  // Where the shifted plan breaks a keep-out ellipse that has just entered the horizon (t = 4.3
-  // and 4.4 s: violation about 0.1; every other step's shifted start is feasible to 1e-8), the
-  // primal-dual attempt backtracked through its 15 iterations before the primal retry took 10:
-  // starting primal there takes 10 and 9. 598 iterations instead of 610, p99 and max 14 instead
-  // of 25; 1e-3 and 1e-4 also skip steps where the attempt would have succeeded (629, 642).
+  // Where the shifted plan breaks a keep-out ellipse that has just entered the horizon, the
+  // primal-dual attempt backtracks through its whole budget before the primal retry; starting
+  // primal there saves that. A threshold far above the shifted starts' usual violation (they are
+  // otherwise feasible to round-off) skips no step where the attempt would have succeeded
+  // (docs/mpc.md, "Real-time tails").
   s.ipopt.warm_start_primal_above_violation = 1e-2;
   return s;
 }
@@ -173,8 +164,8 @@ MpcSettings MpcSettings::DynamicDefault(double road_min_y_m, double road_max_y_m
   s.safety.kind = MpcSafetyOptions::Kind::kGipps;
   s.safety.soft = true;
   s.ipopt.max_iter = 100;
-  // Measured on the default closed loop (docs/mpc.md): monotone mu fails the cold t0 solve in
-  // 100 iterations, adaptive solves it in 18; the primal-dual warm start halves the warm iterations.
+  // On the default closed loop monotone mu fails the cold t0 solve within the iteration limit
+  // and adaptive mu solves it; the primal-dual warm start halves the warm iterations (docs/mpc.md).
   s.ipopt.mu_strategy = "adaptive";
   s.ipopt.warm_start_multipliers = true;
   s.ipopt.max_wall_time_s = kControllerWallClockLimit_s;

@@ -42,26 +42,21 @@ MpcSettings ClosedLoopMpcSettings() {
   MpcSettings s = MpcSettings::DynamicDefault(-5.625, 5.625);  // road bounds are reset from the scenario
   s.ipopt.max_wall_time_s = kNoWallClockLimit_s;
   // The primal-dual warm start gets the whole iteration budget: in the closed loop each new
-  // forecast moves the obstacles enough that it often needs more than 10
-  // iterations, and the primal retry then started over (20-90 more). Base scenarios, all four
-  // variants: 5130 iterations in all instead of 6354; 16 emergency-braking episodes: 1 fallback
-  // step instead of 23, solve p99 31-56 ms instead of 58-82 ms (docs/closed-loop.md).
+  // forecast moves the obstacles enough that it often needs more than the default budget, and
+  // the primal retry then starts over; fewer iterations and fallback steps in all (figures:
+  // docs/mpc.md, "Solving, warm starts, fallbacks").
   s.ipopt.warm_start_max_iter = s.ipopt.max_iter;
-  // A controller re-solves every 0.1 s from a new state: Ipopt's tol of 1e-4 (DynamicDefault:
-  // 1e-6, which the benchmark problems keep) takes 11 % fewer iterations over the base
-  // scenarios' eight runs (4559 instead of 5130), with no collision or fallback step added in
-  // 16 emergency-braking episodes (docs/closed-loop.md, "Monte-Carlo results").
+  // A controller re-solves every 0.1 s from a new state: a tol of 1e-4 (DynamicDefault: 1e-6,
+  // which the benchmark problems keep) saves iterations without adding a collision or a
+  // fallback step (docs/closed-loop.md, "Monte-Carlo results").
   s.ipopt.tol = 1e-4;
   // Stop at the first "acceptable" iterate: optimality to 1e-3 (Ipopt's scaled error) and
   // complementarity to Ipopt's 1e-2, but the constraints (the plan's own dynamics, the bounds,
   // the keep-out rows with their slacks) to the same 1e-4 as a converged solve, so the plan is
   // as feasible as before and only slightly less optimal. A real-time controller gains more
-  // from the iterations saved than it loses to the last digits of the optimum: 27 % fewer
-  // Ipopt iterations over the base scenarios' eight runs (2954 instead of 4062), and in 20
-  // emergency-braking members no NIO-MPC fallback step instead of 5 (the hardest braking
-  // steps now end at an acceptable point instead of the iteration limit), the risk figures
-  // unchanged (docs/mpc.md, "Solving, warm starts, fallbacks"; the 200-episode runs in
-  // docs/closed-loop.md).
+  // from the iterations saved than it loses to the last digits of the optimum: the hardest
+  // braking steps end at an acceptable point instead of the iteration limit, and the risk
+  // figures are unchanged (docs/mpc.md, "Solving, warm starts, fallbacks").
   s.ipopt.acceptable_iter = 1;
   s.ipopt.acceptable_tol = 1e-3;
   s.ipopt.acceptable_constr_viol_tol = 1e-4;
@@ -72,8 +67,7 @@ MpcSettings ClosedLoopMpcSettings() {
   s.weights.speed_along_road = true;
   // Ipopt's warm-start pushes off the bounds: 1e-9 instead of 1e-6. With 1e-6 the pushed slacks
   // and multipliers alone put the start above tol, so even an unchanged situation cost one
-  // Ipopt iteration (4 ms); with 1e-9 such steps end at iteration 0 (docs/closed-loop.md,
-  // "Speed"). They were held back while the MPC could swerve past a stopped truck on its own
+  // Ipopt iteration; with 1e-9 such steps end at iteration 0 (docs/closed-loop.md, "Speed"). They were held back while the MPC could swerve past a stopped truck on its own
   // (emergency-braking episode 181 of LSTM-MPC collided half beside it); confined to its lanes
   // (MpcControllerOptions::confine_to_lanes) it cannot.
   s.ipopt.warm_start_bound_push = 1e-9;

@@ -182,10 +182,10 @@ struct IpoptSettings {
   std::string mu_strategy = "monotone";
   double mu_init = 0.1;                 ///< Ipopt's default
   int mumps_mem_percent = 5;            ///< Ipopt's default is 1000; 5 cuts wall time 1.5-1.9x (TOOLCHAIN.md)
-  /// The three below change how Ipopt gets to the solution, not the solution: on the reference
-  /// problem the cold solve still takes Ipopt's 8 iterations to J = 40.762838, with 48 % fewer
-  /// instructions per solve than with Ipopt's defaults (callgrind, docs/mpc.md). UseIpoptDefaults()
-  /// restores Ipopt's own values.
+  /// The three below change how Ipopt gets to the solution, not the solution: the reference
+  /// problem's cold solve takes the same iterations to the same optimum, with far fewer
+  /// instructions per solve than with Ipopt's defaults (measured with callgrind: docs/mpc.md).
+  /// UseIpoptDefaults() restores Ipopt's own values.
   int mumps_pivot_order = 0;            ///< MUMPS ordering: 0 = AMD (Ipopt's default 7 = automatic picks AMF/METIS, 13 % more work on the banded KKT)
   int min_refinement_steps = 0;         ///< iterative refinement only when the residual asks for it (Ipopt's default 1: one extra back-solve per iteration)
   double constr_mult_init_max = 0.0;    ///< 0: constraint multipliers start at 0, no least-squares estimate (Ipopt's default 1000: one extra factorisation per solve)
