@@ -1,7 +1,8 @@
 """``python3 -m safelane.report FILE... --out DIR``: what ``safelane report`` runs.
 
 Writes DIR/report.md (every table and links to every figure), per section (a scenario's
-Monte-Carlo, a scenario of a simulate output) DIR/<section>/tables/*.md and *.tex and
+Monte-Carlo, a scenario of a simulate output, the evaluate results together as "prediction", an
+NMPC benchmark file) DIR/<section>/tables/*.md and *.tex and (Monte-Carlo and simulate)
 DIR/<section>/figures/*-{1col,2col}.{pdf,svg,png}. The folder is written as DIR.partial and
 renamed when complete; an existing DIR is replaced only if it is a report (holds
 .safelane-report). Exit codes: 0 ok, 1 failure, 2 bad command line, 3 bad input (a file that
@@ -13,6 +14,7 @@ import sys
 
 try:
     from . import analysis, figures, results, tables
+    from . import solver_prediction as SP
     from . import metrics as M
     from . import stats as S
 except ImportError as e:  # a Python without Debian's packages (scripts/install-deps.sh installs them)
@@ -101,9 +103,36 @@ def build(args, work, warn):
                 for v in variants:  # the time series are read (and checked) even without figures
                     f.timeseries(scenario, v)
             md += _figure_links(sec, figures.PLANNED_SIMULATE)
+    evaluations = [f for f in loaded if f.kind == "evaluation"]
+    if evaluations:
+        mixed_eval = bool(SP.check_evaluations(evaluations, args.allow_mixed, warn))
+        sec = "prediction"
+        md += ["## Prediction accuracy (safelane evaluate)", ""]
+        for t in (SP.rmse_table(evaluations, mixed or mixed_eval), SP.ratio_table(evaluations, mixed or mixed_eval),
+                  SP.intention_table(evaluations, mixed or mixed_eval)):
+            if t is not None:
+                md += _table(work, sec, t.name[len("prediction-"):], t, written)
+
+    for f in loaded:
+        if f.kind != "nmpc":
+            continue
+        stem = os.path.splitext(os.path.basename(f.path))[0]
+        sec = stem if stem.startswith("nmpc") else _section_name("nmpc", stem)
+        if os.path.exists(os.path.join(work, sec)):
+            raise results.InputError(f"{f.path}: another NMPC benchmark file given has the same name; "
+                                     "report them separately")
+        md += [f"## NMPC benchmark: {os.path.basename(f.path)}", ""]
+        md += _table(work, sec, "solves", SP.nmpc_table(f, mixed), written)
+
     _write(os.path.join(work, "report.md"), "\n".join(md).rstrip() + "\n", written)
     _write(os.path.join(work, MARKER), "written by safelane report\n", written)
     return written
+
+
+def _table(work, sec, short, t, written):
+    _write(os.path.join(work, sec, "tables", f"{short}.md"), t.markdown(), written)
+    _write(os.path.join(work, sec, "tables", f"{short}.tex"), t.latex(), written)
+    return [t.markdown(), f"(LaTeX: [{sec}/tables/{short}.tex]({sec}/tables/{short}.tex))", ""]
 
 
 def _figure_links(sec, names):

@@ -8,6 +8,8 @@ Kinds read:
 - ``safelane simulate`` outputs: ``<out>/summary.json`` (or the folder ``<out>``) with
   ``scenarios``, ``settings``, ``config``, ``provenance`` and per scenario and variant
   ``<out>/<scenario>/<variant>/timeseries.csv``.
+- ``safelane benchmark nmpc --json`` results and ``safelane evaluate --json`` results (and
+  their merges): read by solver_prediction.py (one table each, of the values the file holds).
 
 Files of one scenario's Monte-Carlo are pooled (their episodes must be distinct); every file
 must come from the same commit, files of one kind must have the same configuration, and pooled
@@ -176,12 +178,21 @@ def load(path):
     j = _load_json(path)
     if not isinstance(j, dict):
         raise InputError(f"{path}: expected a JSON object")
+    from . import solver_prediction as SP
     if "sweep" in j:
         return MonteCarloFile(path, j)
+    if SP.is_evaluation_shard(j):
+        raise InputError(f"{path}: a shard of an evaluation (evaluate --shard): merge the shards first "
+                         "(safelane merge OUT.json SHARD...) and report the merged file")
+    if SP.is_evaluation(j):
+        return SP.EvaluationFile(path, j)
+    if SP.is_nmpc(j):
+        return SP.NmpcFile(path, j)
     if "scenarios" in j and "settings" in j:
         return SimulateFile(path, j, folder or os.path.dirname(path) or ".")
     raise InputError(f"{path}: not a result file that safelane report reads (a Monte-Carlo result of "
-                     "benchmark closed-loop or merge, a shard of one, or simulate's summary.json)")
+                     "benchmark closed-loop or merge, a shard of one, simulate's summary.json, a benchmark nmpc --json result "
+                     "or an evaluate --json result)")
 
 
 def check_compatible(files, allow_mixed=False, warn=None):
