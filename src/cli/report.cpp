@@ -2,10 +2,11 @@
 // PNG at one- and two-column widths) from result files: Monte-Carlo results of `benchmark
 // closed-loop` and `merge` (per variant and metric bootstrap intervals, counts with binomial
 // intervals, paired comparisons against a baseline with Holm-corrected Wilcoxon tests) and
-// `simulate` outputs (RAI over time, lateral position, speed). The statistics and figures are
-// the project's Python package safelane.report (python/safelane/report, run with Debian's
-// /usr/bin/python3 and its scipy, statsmodels and matplotlib); this file only finds and runs it
-// and passes its exit code on (docs/closed-loop.md, "Statistics").
+// `simulate` outputs (RAI over time, lateral position, speed), and tables only of the NMPC
+// benchmark (`benchmark nmpc --json`) and of prediction accuracy (`evaluate --json`). The
+// statistics, tables and figures are the project's Python package safelane.report
+// (python/safelane/report, run with Debian's /usr/bin/python3 and its scipy, statsmodels and
+// matplotlib); this file only finds and runs it and passes its exit code on (docs/closed-loop.md, "Statistics").
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,7 +83,8 @@ static const SubcommandRegistrar kReport("report", [](CLI::App& app, Runner& run
   CLI::App* sub = app.add_subcommand(
       "report", "Tables (Markdown, LaTeX) and figures (PDF, SVG, PNG) with bootstrap intervals and paired tests from result files");
   sub->add_option("FILE", opts->files,
-                  "Result files: Monte-Carlo JSON (benchmark closed-loop, merge, shards) or simulate's summary.json / output folder")
+                  "Result files: Monte-Carlo JSON (benchmark closed-loop, merge, shards), simulate's summary.json / output folder, "
+                  "benchmark nmpc --json or evaluate --json results")
       ->required();
   sub->add_option("--out", opts->out, "Folder to write (replaced if it holds an earlier report)")->required();
   sub->add_flag("--allow-mixed", opts->allow_mixed,
@@ -98,6 +100,8 @@ static const SubcommandRegistrar kReport("report", [](CLI::App& app, Runner& run
               "  safelane report mc-lc.json mc-eb.json --out report/        # Monte-Carlo of both families\n"
               "  safelane report results/ --out report-sim/                 # a simulate output\n"
               "  safelane report mc-seed1.json mc-seed1001.json --out r/    # two sweeps of one family, pooled\n"
+              "  safelane report nmpc.json --out r-nmpc/                    # NMPC benchmark table\n"
+              "  safelane report cv.json lstm.json --out r-pred/            # prediction accuracy per model\n"
               "Results of different commits or configurations are refused (exit 3, naming the files and fields)\n"
               "unless --allow-mixed. Needs /usr/bin/python3 with numpy, scipy, statsmodels, matplotlib.\n"
               "Exit codes: 0 ok, 1 failed, 2 bad command line, 3 bad input file or results that must not be combined.");

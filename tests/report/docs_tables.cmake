@@ -1,6 +1,7 @@
 # The committed results pages equal what `safelane report` makes of the committed result files:
 # for every report folder listed in docs/results/reports.txt (a line: the folder, then the result
-# files, relative to docs/results/), the report is made again (tables only) and every table
+# files, relative to docs/results/: the Monte-Carlo report, the NMPC benchmark's and the
+# prediction results'), the report is made again (tables only) and every table
 # (.md, .tex) and report.md compared with the committed one. Run with -DSAFELANE=<binary>
 # -DSOURCE_DIR=<source tree> -DWORK_DIR=<scratch folder>.
 include(${CMAKE_CURRENT_LIST_DIR}/../support/cli_script.cmake)
