@@ -150,6 +150,12 @@ def test_report_writes_the_tables_and_exits_3_on_bad_input(tmp_path, capsys):
     with open(os.path.join(out, "report.md"), encoding="utf-8") as f:
         md = f.read()
     assert "## NMPC benchmark: nmpc.json" in md and "## Prediction accuracy" in md
+    assert "prediction/figures/rmse-2col.svg" in md
+    figs = os.path.join(tmp_path, "figs")
+    assert report_main.main([cv, "--out", figs, "--quiet"]) == 0
+    for w in ("1col", "2col"):
+        for fmt in ("pdf", "svg", "png"):
+            assert os.path.isfile(os.path.join(figs, "prediction", "figures", f"rmse-{w}.{fmt}"))
     j = copy.deepcopy(NMPC)
     j["provenance"]["commit"] = "another"
     m = _write(tmp_path, "nmpc-other.json", j)

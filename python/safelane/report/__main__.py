@@ -2,7 +2,7 @@
 
 Writes DIR/report.md (every table and links to every figure), per section (a scenario's
 Monte-Carlo, a scenario of a simulate output, the evaluate results together as "prediction", an
-NMPC benchmark file) DIR/<section>/tables/*.md and *.tex and (Monte-Carlo and simulate)
+NMPC benchmark file) DIR/<section>/tables/*.md and *.tex and (Monte-Carlo, simulate, prediction)
 DIR/<section>/figures/*-{1col,2col}.{pdf,svg,png}. The folder is written as DIR.partial and
 renamed when complete; an existing DIR is replaced only if it is a report (holds
 .safelane-report). Exit codes: 0 ok, 1 failure, 2 bad command line, 3 bad input (a file that
@@ -112,6 +112,9 @@ def build(args, work, warn):
                   SP.intention_table(evaluations, mixed or mixed_eval)):
             if t is not None:
                 md += _table(work, sec, t.name[len("prediction-"):], t, written)
+        if not args.no_figures:
+            figures.prediction_rmse(evaluations, os.path.join(work, sec, "figures"), written)
+        md += _figure_links(sec, figures.PLANNED_PREDICTION)
 
     for f in loaded:
         if f.kind != "nmpc":

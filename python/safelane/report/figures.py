@@ -164,3 +164,27 @@ def planned_monte_carlo(st):
 
 
 PLANNED_SIMULATE = ["rai", "lateral", "speed"]
+
+
+_MODEL_COLOURS = {"cv": M.VARIANT_COLOURS["cv"], "ca": "#E69F00"}
+_MODEL_SPARE = ["#0072B2", "#CC79A7", "#009E73", "#56B4E9", "#000000", "#F0E442"]
+
+
+def prediction_rmse(files, folder, written):
+    """RMSE per horizon of every evaluate result (one line per model; files as given, cv and ca first)."""
+    from .solver_prediction import ordered_evaluations
+    spare = iter(_MODEL_SPARE * 4)
+    colours = {f.model: _MODEL_COLOURS.get(f.model) or next(spare) for f in ordered_evaluations(files)}
+    for width, height in (("1col", 2.2), ("2col", 2.6)):
+        fig, ax = plt.subplots(figsize=(WIDTHS_IN[width], height))
+        for f in ordered_evaluations(files):
+            ls = "--" if f.model in _MODEL_COLOURS else "-"
+            ax.plot(f.horizons_s, f.rmse_m, color=colours[f.model], ls=ls, marker="o", ms=2.5, label=f.model)
+        ax.set_xlabel("prediction horizon [s]")
+        ax.set_ylabel("RMSE [m]")
+        ax.legend(loc="upper left", frameon=False)
+        fig.tight_layout(pad=0.3)
+        save(fig, folder, f"rmse-{width}", written)
+
+
+PLANNED_PREDICTION = ["rmse"]
