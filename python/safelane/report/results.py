@@ -195,6 +195,18 @@ def load(path):
                      "or an evaluate --json result)")
 
 
+def refuse_or_warn(problems, allow_mixed, warn):
+    """The one rule for results that differ: an InputError listing them, or with --allow-mixed a
+    warning for each (when `warn` is given). Returns the problems."""
+    if problems and not allow_mixed:
+        raise InputError("refusing to combine results that differ (pass --allow-mixed to combine them anyway):\n  " +
+                         "\n  ".join(problems))
+    for p in problems:
+        if warn:
+            warn("warning: combining anyway (--allow-mixed): " + p)
+    return problems
+
+
 def check_compatible(files, allow_mixed=False, warn=None):
     """Refuses (InputError) or, with allow_mixed, warns about files that must not be combined.
     Returns the list of differences (empty when all agree)."""
@@ -223,13 +235,7 @@ def check_compatible(files, allow_mixed=False, warn=None):
                 extra = [x for x in extra if not x.startswith(("sweep.seed", "sweep.episodes", "sweep.commit"))]
                 problems.append(f"{group[0].path} and {f.path} are runs of {f.scenario} that differ in " +
                                 "; ".join(d + extra))
-    if problems and not allow_mixed:
-        raise InputError("refusing to combine results that differ (pass --allow-mixed to combine them anyway):\n  " +
-                         "\n  ".join(problems))
-    for p in problems:
-        if warn:
-            warn("warning: combining anyway (--allow-mixed): " + p)
-    return problems
+    return refuse_or_warn(problems, allow_mixed, warn)
 
 
 class MonteCarloSet:

@@ -7,7 +7,7 @@ them. Bad input is an ``InputError`` naming the file and the field."""
 import math
 import os
 
-from .results import InputError
+from .results import InputError, refuse_or_warn
 from .tables import Table, number
 
 # The cases of a problem in the benchmark file, in table order.
@@ -227,13 +227,7 @@ def check_evaluations(files, allow_mixed, warn):
         d = [f"{k}: {a[k]} vs {b[k]}" for k in a if a[k] != b[k]]
         if d:
             problems.append(f"{files[0].path} and {f.path} are evaluations that differ in " + "; ".join(d))
-    if problems and not allow_mixed:
-        raise InputError("refusing to combine results that differ (pass --allow-mixed to combine them anyway):\n  " +
-                         "\n  ".join(problems))
-    for p in problems:
-        if warn:
-            warn("warning: combining anyway (--allow-mixed): " + p)
-    return problems
+    return refuse_or_warn(problems, allow_mixed, warn)
 
 
 _MODEL_ORDER = ["cv", "ca"]
