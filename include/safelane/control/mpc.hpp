@@ -144,7 +144,7 @@ inline constexpr double kControllerWallClockLimit_s = 0.08;
 struct MpcRealTimeOptions {
   bool enabled = false;
   /// Wall-clock budget of one Solve call, from its start (Ipopt stops at the first iteration that
-  /// ends after it; an iteration takes 0.2-4 ms on the toolkit's problems). Half the 0.1 s control
+  /// ends after it, so a solve can overrun it by one iteration). Half the 0.1 s control
   /// period leaves the other half for prediction, decision and the rest of the step (project choice).
   double deadline_s = 0.05;
   /// An iterate is usable when its largest unscaled constraint violation (dynamics, x_0, steering

@@ -41,6 +41,20 @@ def _finite(vals):
     return np.asarray([v for v in vals if v is not None and math.isfinite(v)], dtype=float)
 
 
+def metric_panels(ms, row_height_in, draw, folder, name, written):
+    """One panel per metric, drawn by draw(ax, metric), two per row at one-column and four at
+    two-column width; saved as NAME-1col and NAME-2col."""
+    for width, cols in (("1col", 2), ("2col", 4)):
+        rows = math.ceil(len(ms) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(WIDTHS_IN[width], row_height_in * rows + 0.1), squeeze=False)
+        for ax, m in zip(axes.flat, ms):
+            draw(ax, m)
+        for ax in list(axes.flat)[len(ms):]:
+            ax.axis("off")
+        fig.tight_layout(pad=0.3, h_pad=0.6, w_pad=0.5)
+        save(fig, folder, f"{name}-{width}", written)
+
+
 def distributions(st, folder, written):
     """Per metric group: one panel per metric, the episodes' values of each variant (box: quartiles,
     whiskers: 5th-95th percentile, dots: every episode), the mean as a white diamond."""
@@ -49,33 +63,27 @@ def distributions(st, folder, written):
         ms = [m for m in st.metrics if m.group == group]
         if not ms:
             continue
-        for width, cols in (("1col", 2), ("2col", 4)):
-            rows = math.ceil(len(ms) / cols)
-            fig, axes = plt.subplots(rows, cols, figsize=(WIDTHS_IN[width], 1.45 * rows + 0.1), squeeze=False)
-            for ax, m in zip(axes.flat, ms):
-                data = [_finite(mc.values(v, m.name)) for v in st.variants]
-                pos = range(len(st.variants))
-                for i, (v, d) in enumerate(zip(st.variants, data)):
-                    if d.size == 0:
-                        continue
-                    bp = ax.boxplot([d], positions=[i], widths=0.55, whis=(5, 95), showfliers=False,
-                                    patch_artist=True, medianprops={"color": "black", "linewidth": 0.8})
-                    bp["boxes"][0].set_facecolor(M.colour(v))
-                    bp["boxes"][0].set_alpha(0.35)
-                    jitter = np.random.default_rng(i).uniform(-0.18, 0.18, d.size)
-                    # Every episode a dot, rasterised inside the vector formats (thousands of dots
-                    # would make each SVG and PDF a megabyte); boxes, axes and text stay vector.
-                    ax.scatter(i + jitter, d, s=1.5, color=M.colour(v), alpha=0.5, linewidths=0, zorder=3,
-                               rasterized=True)
-                    ax.scatter([i], [d.mean()], marker="D", s=9, facecolor="white", edgecolor="black",
-                               linewidths=0.5, zorder=4)
-                ax.set_xticks(list(pos))
-                ax.set_xticklabels([short(v) for v in st.variants])
-                ax.set_title(m.heading(), pad=2)
-            for ax in list(axes.flat)[len(ms):]:
-                ax.axis("off")
-            fig.tight_layout(pad=0.3, h_pad=0.6, w_pad=0.5)
-            save(fig, folder, f"distributions-{group}-{width}", written)
+        def draw(ax, m):
+            data = [_finite(mc.values(v, m.name)) for v in st.variants]
+            pos = range(len(st.variants))
+            for i, (v, d) in enumerate(zip(st.variants, data)):
+                if d.size == 0:
+                    continue
+                bp = ax.boxplot([d], positions=[i], widths=0.55, whis=(5, 95), showfliers=False,
+                                patch_artist=True, medianprops={"color": "black", "linewidth": 0.8})
+                bp["boxes"][0].set_facecolor(M.colour(v))
+                bp["boxes"][0].set_alpha(0.35)
+                jitter = np.random.default_rng(i).uniform(-0.18, 0.18, d.size)
+                # Every episode a dot, rasterised inside the vector formats (thousands of dots
+                # would make each SVG and PDF a megabyte); boxes, axes and text stay vector.
+                ax.scatter(i + jitter, d, s=1.5, color=M.colour(v), alpha=0.5, linewidths=0, zorder=3,
+                           rasterized=True)
+                ax.scatter([i], [d.mean()], marker="D", s=9, facecolor="white", edgecolor="black",
+                           linewidths=0.5, zorder=4)
+            ax.set_xticks(list(pos))
+            ax.set_xticklabels([short(v) for v in st.variants])
+            ax.set_title(m.heading(), pad=2)
+        metric_panels(ms, 1.45, draw, folder, f"distributions-{group}", written)
 
 
 def paired(st, folder, written):
@@ -85,25 +93,19 @@ def paired(st, folder, written):
         ms = [m for m in st.metrics if m.group == group and any(p[0] is m for p in st.paired)]
         if not ms:
             continue
-        for width, cols in (("1col", 2), ("2col", 4)):
-            rows = math.ceil(len(ms) / cols)
-            fig, axes = plt.subplots(rows, cols, figsize=(WIDTHS_IN[width], 1.3 * rows + 0.1), squeeze=False)
-            for ax, m in zip(axes.flat, ms):
-                items = [(v, ref, c) for mm, v, ref, c in st.paired if mm is m and c.difference is not None]
-                for i, (v, ref, c) in enumerate(items):
-                    d = c.difference
-                    ax.errorbar([d.estimate], [i], xerr=[[d.estimate - d.low], [d.high - d.estimate]], fmt="o",
-                                ms=3, color=M.colour(v), elinewidth=1.0, capsize=2)
-                ax.axvline(0.0, color="black", linewidth=0.6)
-                ax.set_yticks(range(len(items)))
-                ax.set_yticklabels([f"{short(v)}\u2212{short(ref)}" for v, ref, _ in items])
-                ax.set_ylim(-0.6, len(items) - 0.4)
-                ax.invert_yaxis()
-                ax.set_title(f"\u0394 {m.heading()}", pad=2)
-            for ax in list(axes.flat)[len(ms):]:
-                ax.axis("off")
-            fig.tight_layout(pad=0.3, h_pad=0.6, w_pad=0.5)
-            save(fig, folder, f"paired-{group}-{width}", written)
+        def draw(ax, m):
+            items = [(v, ref, c) for mm, v, ref, c in st.paired if mm is m and c.difference is not None]
+            for i, (v, ref, c) in enumerate(items):
+                d = c.difference
+                ax.errorbar([d.estimate], [i], xerr=[[d.estimate - d.low], [d.high - d.estimate]], fmt="o",
+                            ms=3, color=M.colour(v), elinewidth=1.0, capsize=2)
+            ax.axvline(0.0, color="black", linewidth=0.6)
+            ax.set_yticks(range(len(items)))
+            ax.set_yticklabels([f"{short(v)}\u2212{short(ref)}" for v, ref, _ in items])
+            ax.set_ylim(-0.6, len(items) - 0.4)
+            ax.invert_yaxis()
+            ax.set_title(f"\u0394 {m.heading()}", pad=2)
+        metric_panels(ms, 1.3, draw, folder, f"paired-{group}", written)
 
 
 def risk_efficiency(st, folder, written):
