@@ -487,7 +487,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
   sub->add_option("--variant", opts->variant, "lstm, nio, cv, oracle, or all")
-      ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle", "all"}))
+      ->check(CLI::IsMember(VariantChoices(true)))
       ->capture_default_str();
   AddVerbosityFlags(sub, opts->quiet);
   sub->add_option("--duration", opts->duration_s, "Episode duration [s] instead of the scenario's (0 = the scenario's)")

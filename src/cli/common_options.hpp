@@ -24,6 +24,7 @@
 #include "safelane/core/error.hpp"
 #include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
+#include "safelane/sim/comparison.hpp"
 #include "safelane/sim/config.hpp"
 
 namespace safelane::cli {
@@ -139,6 +140,14 @@ inline const CLI::Validator kWritableDir(
       return {};
     },
     "FOLDER (created if missing)", "WritableDir");
+
+/// The choices of a --variant option: the comparison's variants (VariantNames), and "all" when
+/// the option may name every variant at once.
+inline std::vector<std::string> VariantChoices(bool with_all) {
+  std::vector<std::string> v = VariantNames();
+  if (with_all) v.push_back("all");
+  return v;
+}
 
 /// The footer of every subcommand: its examples, then the exit codes.
 inline std::string HelpFooter(const std::string& examples) {

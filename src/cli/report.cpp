@@ -92,7 +92,7 @@ static const SubcommandRegistrar kReport("report", [](CLI::App& app, Runner& run
   sub->add_option("--seed", opts->seed, "Seed of the bootstrap resampling")->capture_default_str();
   sub->add_option("--resamples", opts->resamples, "Bootstrap resamples per interval")->capture_default_str();
   sub->add_option("--baseline", opts->baseline, "Variant the others are compared with on the same episodes")
-      ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle"}))
+      ->check(CLI::IsMember(VariantChoices(false)))
       ->capture_default_str();
   sub->add_flag("--no-figures", opts->no_figures, "Tables only");
   AddVerbosityFlags(sub, opts->quiet);

@@ -163,7 +163,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
                   "Built-in scenario (lane-change, emergency-braking), a scenario .json file, or all")
       ->capture_default_str();
   sub->add_option("--variant", opts->variant, "lstm, nio, cv, oracle, or all")
-      ->check(CLI::IsMember({"lstm", "nio", "cv", "oracle", "all"}))
+      ->check(CLI::IsMember(VariantChoices(true)))
       ->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->check(kWritableDir)
