@@ -1,5 +1,5 @@
 # Modules in data-flow order; each src/<module>/CMakeLists.txt calls safelane_add_module().
-foreach(module core dynamics prediction safety planning control sim analysis)
+foreach(module core dynamics prediction safety planning control traffic sim experiment analysis)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -8,7 +8,7 @@
 #include <iostream>
 #include <string>
 
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 
 using namespace safelane;
 

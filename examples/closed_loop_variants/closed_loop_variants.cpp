@@ -12,7 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 int main(int argc, char** argv) {
   using namespace safelane;

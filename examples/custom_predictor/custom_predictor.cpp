@@ -16,7 +16,7 @@
 #include <stdexcept>
 
 #include "safelane/prediction/predictors.hpp"
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
 

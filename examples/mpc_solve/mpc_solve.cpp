@@ -11,7 +11,7 @@
 #include <map>
 #include <string>
 
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 
 using namespace safelane;
 

@@ -3,4 +3,5 @@
 file(GLOB analysis_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 safelane_add_module(analysis
   SOURCES ${analysis_sources}
-  DEPS safelane::prediction safelane::planning safelane::control safelane::sim nlohmann_json::nlohmann_json)
+  DEPS safelane::prediction safelane::planning safelane::control safelane::sim
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

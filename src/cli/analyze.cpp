@@ -29,7 +29,7 @@
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
 #include "cli/worker_processes.hpp"
-#include "safelane/analysis/comparison.hpp"
+#include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"
 #include "safelane/analysis/report.hpp"

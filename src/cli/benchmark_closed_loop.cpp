@@ -38,8 +38,8 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
-#include "safelane/sim/comparison.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "safelane/experiment/comparison.hpp"
+#include "experiment/sweep.hpp"
 
 namespace safelane::cli {
 

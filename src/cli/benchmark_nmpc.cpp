@@ -11,7 +11,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"

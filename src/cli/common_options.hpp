@@ -24,8 +24,8 @@
 #include "safelane/core/error.hpp"
 #include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
-#include "safelane/sim/comparison.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/comparison.hpp"
+#include "safelane/experiment/config.hpp"
 
 namespace safelane::cli {
 

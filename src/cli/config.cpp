@@ -7,7 +7,7 @@
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
 #include "safelane/core/io.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 
 namespace safelane::cli {
 namespace {

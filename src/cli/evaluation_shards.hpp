@@ -13,7 +13,7 @@
 #include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/prediction/evaluation.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "experiment/sweep.hpp"
 
 namespace safelane::cli {
 

@@ -8,7 +8,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
-#include "safelane/sim/dataset.hpp"
+#include "safelane/experiment/traffic_dataset.hpp"
 
 namespace safelane::cli {
 

@@ -12,7 +12,7 @@
 #include "cli/evaluation_shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "experiment/sweep.hpp"
 
 namespace safelane::cli {
 namespace {

@@ -14,7 +14,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 namespace safelane::cli {
 

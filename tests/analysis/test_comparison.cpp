@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "analysis/synthetic.hpp"
-#include "safelane/analysis/comparison.hpp"
+#include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/core/error.hpp"
 
 using namespace safelane;

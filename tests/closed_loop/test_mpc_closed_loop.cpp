@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 using namespace safelane;
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 #include <set>
 #include <string>
 
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 using namespace safelane;
 

@@ -3,13 +3,13 @@
 # unit run because MUMPS' Fortran runtime is not ours to instrument.
 safelane_add_test(test_control LABEL unit
   SOURCES test_mpc_derivatives.cpp
-  DEPS safelane::control)
+  DEPS safelane::control safelane_nmpc_problems)
 safelane_add_test(test_ipopt_clock LABEL integration
   SOURCES test_ipopt_clock.cpp
-  DEPS safelane::control)
+  DEPS safelane::control safelane_nmpc_problems)
 safelane_add_test(test_control_ipopt LABEL integration
   SOURCES test_mpc_ipopt.cpp test_mpc_real_time.cpp
-  DEPS safelane::control PkgConfig::IPOPT)
+  DEPS safelane::control safelane_nmpc_problems PkgConfig::IPOPT)
 
 # `safelane benchmark nmpc` runs and writes its JSON (a few solves only: a smoke test).
 if(TARGET safelane_cli)

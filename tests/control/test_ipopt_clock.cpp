@@ -6,7 +6,7 @@
 #include <thread>
 
 #include "control/ipopt_clock.hpp"
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 
 #if defined(__linux__) && defined(__GLIBC__) && defined(__LP64__)
 #include <sys/resource.h>

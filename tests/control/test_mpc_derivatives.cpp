@@ -7,7 +7,7 @@
 
 #include "control/dual2.hpp"
 #include "control/mpc_problem.hpp"
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 #include "support/finite_difference.hpp"
 
 using namespace safelane;

@@ -14,7 +14,7 @@
 
 #include "control/ipopt_lock.hpp"
 #include "control/mpc_tnlp.hpp"
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/version.hpp"
 

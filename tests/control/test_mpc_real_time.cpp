@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 #include "safelane/dynamics/rk4.hpp"
 
 using namespace safelane;

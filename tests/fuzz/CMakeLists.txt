@@ -9,7 +9,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 set(SAFELANE_FUZZ_TARGETS "")
-foreach(spec ngsim_official:prediction ngsim_subset:prediction scenario:sim model:prediction config:sim)
+foreach(spec ngsim_official:prediction ngsim_subset:prediction scenario:traffic model:prediction config:experiment)
   string(REPLACE ":" ";" parts ${spec})
   list(GET parts 0 name)
   list(GET parts 1 module)

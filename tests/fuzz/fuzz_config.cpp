@@ -8,7 +8,7 @@
 #include <string>
 
 #include "safelane/core/error.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 
 namespace {
 template <typename T>

@@ -14,10 +14,10 @@
 #include "reliability/cli_runner.hpp"
 #include "safelane/control/mpc.hpp"
 #include "safelane/prediction/predictors.hpp"
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 
 namespace {
 

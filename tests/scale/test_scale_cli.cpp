@@ -19,8 +19,8 @@
 #include <sstream>
 #include <thread>
 
-#include "safelane/sim/scenario.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "safelane/traffic/scenario.hpp"
+#include "experiment/sweep.hpp"
 
 using nlohmann::json;
 namespace fs = std::filesystem;

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "safelane/core/error.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "experiment/sweep.hpp"
 
 using namespace safelane;
 using nlohmann::json;

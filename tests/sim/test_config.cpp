@@ -1,11 +1,11 @@
-// The configuration layer (safelane/sim/config.hpp): defaults -> file -> load gives identical
+// The configuration layer (safelane/experiment/config.hpp): defaults -> file -> load gives identical
 // structs; unknown keys, wrong types and out-of-range values are errors naming the file and the
 // dotted key; absent keys keep their values; a result file's recorded configuration loads.
 #include <catch2/catch.hpp>
 #include <limits>
 
 #include "safelane/core/error.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 
 using namespace safelane;
 using nlohmann::json;

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "safelane/core/provenance.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 #include "support/field_count.hpp"
 
 using namespace safelane;

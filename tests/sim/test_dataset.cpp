@@ -6,7 +6,7 @@
 
 #include "safelane/prediction/ngsim.hpp"
 #include "support/provenance.hpp"
-#include "safelane/sim/dataset.hpp"
+#include "safelane/experiment/traffic_dataset.hpp"
 
 using namespace safelane;
 namespace fs = std::filesystem;

@@ -2,10 +2,10 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "safelane/sim/idm.hpp"
-#include "safelane/sim/lateral_profile.hpp"
-#include "safelane/sim/mobil.hpp"
-#include "safelane/sim/random.hpp"
+#include "safelane/traffic/idm.hpp"
+#include "safelane/traffic/lateral_profile.hpp"
+#include "safelane/traffic/mobil.hpp"
+#include "safelane/traffic/random.hpp"
 #include "support/finite_difference.hpp"
 
 using namespace safelane;

@@ -4,7 +4,7 @@
 
 #include "safelane/sim/observer.hpp"
 #include "safelane/sim/oracle_predictor.hpp"
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 
 using namespace safelane;
 

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "safelane/core/error.hpp"
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 
 using namespace safelane;
 using nlohmann::json;

@@ -1,9 +1,9 @@
-// detail::StrictJsonObject (src/sim/strict_json.hpp), under the configuration and scenario
+// detail::StrictJsonObject (src/core/strict_json.hpp), under the configuration and scenario
 // readers: the keys asked for are known, present or not; the first other key is reported.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include "sim/strict_json.hpp"
+#include "core/strict_json.hpp"
 
 using safelane::detail::StrictJsonObject;
 

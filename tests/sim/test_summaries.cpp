@@ -6,8 +6,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "safelane/control/scenarios.hpp"
-#include "safelane/sim/sweep.hpp"
+#include "control/nmpc_problems.hpp"
+#include "experiment/sweep.hpp"
 
 using namespace safelane;
 

@@ -5,7 +5,7 @@
 #include <utility>
 
 #include "safelane/safety/collision.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 using namespace safelane;
 

@@ -6,7 +6,8 @@
 #
 # find_package(safelane) finds the same Debian packages safelane was built with (Ipopt through
 # pkg-config, SUNDIALS, NLopt, Eigen, nlohmann-json). Link safelane::all, or only the modules you
-# use: safelane::core, ::dynamics, ::prediction, ::safety, ::planning, ::control, ::sim.
+# use: safelane::core, ::dynamics, ::prediction, ::safety, ::planning, ::control, ::traffic,
+# ::sim, ::experiment, ::analysis.
 cmake_minimum_required(VERSION 3.25)
 project(safelane_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)

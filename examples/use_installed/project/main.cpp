@@ -9,7 +9,7 @@
 #include <safelane/dynamics/cvode_integrator.hpp>
 #include <safelane/dynamics/kinematic_bicycle.hpp>
 #include <safelane/safety/gipps.hpp>
-#include <safelane/sim/config.hpp>
+#include <safelane/experiment/config.hpp>
 
 int main() {
   using namespace safelane;

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "safelane/analysis/comparison.hpp"
+#include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"
 
 namespace safelane {

@@ -9,7 +9,7 @@
 //     v.Skip("on_step");                             // deliberately not in files (say why)
 //   }
 //
-// Configuration files are written and read from this list (src/sim/config.cpp), and so is
+// Configuration files are written and read from this list (src/experiment/config.cpp), and so is
 // `safelane config --defaults`; a test (tests/sim/test_config_fields.cpp) counts the struct's
 // members and fails when one is neither visited nor skipped, so a new field cannot be left out of
 // the files by forgetting a second list. A nested struct is visited as one field and declares its

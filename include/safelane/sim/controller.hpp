@@ -21,9 +21,9 @@
 #include "safelane/dynamics/vehicle_parameters.hpp"
 #include "safelane/prediction/predictor.hpp"
 #include "safelane/safety/gipps.hpp"
-#include "safelane/sim/idm.hpp"
-#include "safelane/sim/lateral_profile.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/idm.hpp"
+#include "safelane/traffic/lateral_profile.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 namespace safelane {
 

@@ -16,7 +16,7 @@
 #include "safelane/sim/controller.hpp"
 #include "safelane/sim/ego_plant.hpp"
 #include "safelane/sim/observer.hpp"
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 #include "safelane/core/fields.hpp"
 
 namespace safelane {

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "safelane/prediction/predictor.hpp"
-#include "safelane/sim/random.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/random.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 #include "safelane/core/fields.hpp"
 
 namespace safelane {

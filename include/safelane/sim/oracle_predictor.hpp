@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "safelane/prediction/predictor.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 namespace safelane {
 

@@ -1,6 +1,6 @@
 """The closed-loop metrics of an episode (docs/closed-loop.md, "Metrics"): label, unit, which
 direction is better, number of decimals in tables, group in figures. The names are those of
-the result files (SweepAggregatedMetrics in src/sim/sweep.cpp)."""
+the result files (SweepAggregatedMetrics in src/experiment/sweep.cpp)."""
 
 VARIANT_ORDER = ["lstm", "nio", "cv", "oracle"]
 VARIANT_LABELS = {"lstm": "LSTM-MPC", "nio": "NIO-MPC", "cv": "CV-MPC", "oracle": "oracle-MPC"}

@@ -1,4 +1,4 @@
-#include "safelane/sim/random.hpp"
+#include "safelane/traffic/random.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "safelane/core/error.hpp"
-#include "sim/strict_json.hpp"
+#include "core/strict_json.hpp"
 
 namespace safelane {
 
@@ -16,7 +16,7 @@ namespace {
 
 using nlohmann::json;
 
-// The JSON text of scenarios/*.json, embedded at configure time (src/sim/CMakeLists.txt).
+// The JSON text of scenarios/*.json, embedded at configure time (src/traffic/CMakeLists.txt).
 #include "builtin_scenarios.inc"
 
 std::string Show(double v) {

@@ -20,8 +20,8 @@
 #include "safelane/core/highway.hpp"
 #include "safelane/core/state.hpp"
 #include "safelane/core/trajectory.hpp"
-#include "safelane/sim/driver.hpp"
-#include "safelane/sim/lateral_profile.hpp"
+#include "safelane/traffic/driver.hpp"
+#include "safelane/traffic/lateral_profile.hpp"
 
 namespace safelane {
 

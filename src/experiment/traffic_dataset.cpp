@@ -1,4 +1,4 @@
-#include "safelane/sim/dataset.hpp"
+#include "safelane/experiment/traffic_dataset.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -14,7 +14,7 @@
 #include "safelane/core/version.hpp"
 #include "safelane/prediction/nn.hpp"
 #include "core/provenance_json.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 namespace safelane {
 

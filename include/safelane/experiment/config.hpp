@@ -34,7 +34,7 @@
 #include "safelane/safety/gipps.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/rss.hpp"
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 namespace safelane {
 

@@ -7,9 +7,9 @@
 
 #include "safelane/core/geometry.hpp"
 #include "safelane/dynamics/vehicle_parameters.hpp"
-#include "safelane/sim/idm.hpp"
-#include "safelane/sim/mobil.hpp"
-#include "safelane/sim/random.hpp"
+#include "safelane/traffic/idm.hpp"
+#include "safelane/traffic/mobil.hpp"
+#include "safelane/traffic/random.hpp"
 
 namespace safelane {
 

@@ -12,7 +12,7 @@
 
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
-#include "safelane/sim/scenario.hpp"
+#include "safelane/traffic/scenario.hpp"
 #include "safelane/core/fields.hpp"
 
 namespace safelane {

@@ -1,4 +1,4 @@
-#include "safelane/sim/driver.hpp"
+#include "safelane/traffic/driver.hpp"
 
 #include "safelane/core/error.hpp"
 

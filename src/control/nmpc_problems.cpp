@@ -1,4 +1,4 @@
-#include "safelane/control/scenarios.hpp"
+#include "control/nmpc_problems.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 #include <algorithm>
 #include <cmath>

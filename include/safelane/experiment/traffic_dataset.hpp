@@ -14,7 +14,7 @@
 #include <functional>
 #include <string>
 
-#include "safelane/sim/random.hpp"
+#include "safelane/traffic/random.hpp"
 
 namespace safelane {
 

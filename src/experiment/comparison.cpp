@@ -1,4 +1,4 @@
-#include "safelane/sim/comparison.hpp"
+#include "safelane/experiment/comparison.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/statistics.hpp"
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"

@@ -1,4 +1,4 @@
-#include "safelane/sim/sweep.hpp"
+#include "experiment/sweep.hpp"
 
 #include <algorithm>
 #include <cerrno>

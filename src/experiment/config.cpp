@@ -1,4 +1,4 @@
-#include "safelane/sim/config.hpp"
+#include "safelane/experiment/config.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -9,8 +9,8 @@
 
 #include "safelane/core/error.hpp"
 #include "safelane/dynamics/tyre.hpp"
-#include "safelane/sim/scenario.hpp"
-#include "sim/strict_json.hpp"
+#include "safelane/traffic/scenario.hpp"
+#include "core/strict_json.hpp"
 
 namespace safelane {
 

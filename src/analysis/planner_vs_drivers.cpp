@@ -1,4 +1,4 @@
-#include "safelane/analysis/comparison.hpp"
+#include "safelane/analysis/planner_vs_drivers.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "safelane/sim/mobil.hpp"
+#include "safelane/traffic/mobil.hpp"
 
 #include "safelane/core/error.hpp"
 

@@ -15,8 +15,8 @@
 
 #include "safelane/core/highway.hpp"
 #include "safelane/core/state.hpp"
-#include "safelane/sim/driver.hpp"
-#include "safelane/sim/traffic_world.hpp"
+#include "safelane/traffic/driver.hpp"
+#include "safelane/traffic/traffic_world.hpp"
 
 namespace safelane {
 

@@ -2,8 +2,8 @@
 // Strict reading of a JSON object: every key a reader asks for is remembered, and the first key
 // it never asked for is reported, so that a misspelt or misplaced field is an error naming it
 // instead of a value silently ignored. Private to src/ (nlohmann/json stays out of the public
-// headers). Used by the configuration reader (sim/config.cpp) and the scenario reader
-// (sim/scenario.cpp), which word the errors in their own exception types.
+// headers). Used by the configuration reader (src/experiment/config.cpp) and the scenario reader
+// (src/traffic/scenario.cpp), which word the errors in their own exception types.
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>

@@ -1,4 +1,4 @@
-#include "safelane/sim/idm.hpp"
+#include "safelane/traffic/idm.hpp"
 
 #include <algorithm>
 #include <cmath>

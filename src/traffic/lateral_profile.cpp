@@ -1,4 +1,4 @@
-#include "safelane/sim/lateral_profile.hpp"
+#include "safelane/traffic/lateral_profile.hpp"
 
 #include <algorithm>
 
