@@ -28,7 +28,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
-#include "cli/worker_processes.hpp"
+#include "experiment/worker_processes.hpp"
 #include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"

@@ -6,7 +6,8 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
-#include "cli/evaluation_shards.hpp"
+#include "experiment/evaluation_shards.hpp"
+#include "experiment/shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"

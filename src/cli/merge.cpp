@@ -9,7 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
-#include "cli/evaluation_shards.hpp"
+#include "experiment/evaluation_shards.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "experiment/sweep.hpp"

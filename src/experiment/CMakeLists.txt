@@ -6,3 +6,7 @@ safelane_add_module(experiment
   SOURCES ${experiment_sources}
   DEPS safelane::sim
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
+if(SAFELANE_WITH_MPI)
+  target_link_libraries(safelane_experiment PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(safelane_experiment PRIVATE SAFELANE_WITH_MPI=1)
+endif()

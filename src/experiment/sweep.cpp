@@ -31,28 +31,6 @@ std::string Fnv1a64Hex(const std::string& text) {
   return buf;
 }
 
-ShardSpec ShardSpec::Parse(const std::string& text, const std::string& field) {
-  const std::size_t slash = text.find('/');
-  auto number = [&](const std::string& s) {
-    if (s.empty() || s.size() > 6 || !std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; }))
-      throw InvalidParameter(field, "expected I/N with integers 0 <= I < N, got '" + text + "'");
-    return std::stoi(s);
-  };
-  if (slash == std::string::npos) throw InvalidParameter(field, "expected I/N (e.g. 0/4), got '" + text + "'");
-  ShardSpec s;
-  s.index = number(text.substr(0, slash));
-  s.count = number(text.substr(slash + 1));
-  if (s.count < 1 || s.count > 100000) throw InvalidParameter(field, "shard count N must be in [1, 100000], got '" + text + "'");
-  if (s.index >= s.count) throw InvalidParameter(field, "shard index I must be < N, got '" + text + "'");
-  return s;
-}
-
-std::vector<int> ShardSpec::Episodes(int episodes) const {
-  std::vector<int> out;
-  for (int i = index; i < episodes; i += count) out.push_back(i);
-  return out;
-}
-
 json SweepIdentity::ToJson() const {
   return {{"scenario", scenario}, {"seed", seed},     {"episodes", episodes},      {"variants", variants},
           {"models", models},     {"commit", commit}, {"config_hash", config_hash}};
@@ -361,41 +339,32 @@ json ShardResultJson(const SweepIdentity& id, const ShardSpec& shard, const json
 MergedShards MergeShards(const std::vector<std::pair<std::string, json>>& shards) {
   if (shards.empty()) throw InvalidParameter("merge", "no shard files given");
   MergedShards out;
-  std::map<int, std::string> seen;  // shard index -> file
-  std::string first_file;
-  int count = 0;
+  ShardSet set;
   for (const auto& [file, j] : shards) {
     if (!j.is_object() || j.value("format", "") != kShardFormat)
       throw InputError(file, 0, "not a shard result (format \"" + std::string(kShardFormat) +
                                     "\"; write one with benchmark closed-loop --shard I/N --json FILE)");
-    ShardSpec spec;
     SweepIdentity id;
+    std::string shard_text;
     try {
       id = SweepIdentity::FromJson(j.at("sweep"), file);
-      spec = ShardSpec::Parse(j.at("shard").get<std::string>(), file + ": shard");
+      shard_text = j.at("shard").get<std::string>();
     } catch (const json::exception& e) {
       throw InputError(file, 0, std::string("malformed shard: ") + e.what());
-    } catch (const InvalidParameter& e) {
-      throw InputError(file, 0, e.what());
     }
-    if (first_file.empty()) {
-      first_file = file;
+    const bool first = set.first_file().empty();
+    if (!first) {
+      const std::string diff = id.Difference(out.identity);
+      if (!diff.empty()) throw InputError(file, 0, "belongs to another sweep than " + set.first_file() + " (" + diff + ")");
+    }
+    const ShardSpec spec = set.Add(file, shard_text);
+    if (first) {
       out.identity = id;
-      count = spec.count;
       out.scenario_definition = j.value("scenario_definition", json());
       out.provenance = j.value("provenance", json());
       out.shard_executions = json::array();
-      for (int k = 0; k < count; ++k) out.shard_executions.push_back(nullptr);
-    } else {
-      const std::string diff = id.Difference(out.identity);
-      if (!diff.empty()) throw InputError(file, 0, "belongs to another sweep than " + first_file + " (" + diff + ")");
-      if (spec.count != count)
-        throw InputError(file, 0, "is shard " + spec.ToString() + " but " + first_file + " is one of " +
-                                      std::to_string(count) + " shards");
+      for (int k = 0; k < spec.count; ++k) out.shard_executions.push_back(nullptr);
     }
-    if (seen.count(spec.index))
-      throw InputError(file, 0, "shard " + spec.ToString() + " is given twice (also " + seen[spec.index] + ")");
-    seen[spec.index] = file;
     const std::vector<int> expected = spec.Episodes(id.episodes);
     std::set<int> got;
     try {
@@ -413,11 +382,7 @@ MergedShards MergeShards(const std::vector<std::pair<std::string, json>>& shards
       if (!got.count(e)) throw InputError(file, 0, "episode " + std::to_string(e) + " of shard " + spec.ToString() + " is missing");
     out.shard_executions[spec.index] = j.value("execution", json());
   }
-  for (int k = 0; k < count; ++k)
-    if (!seen.count(k))
-      throw InputError(first_file, 0, "shard " + std::to_string(k) + "/" + std::to_string(count) +
-                                          " is missing (" + std::to_string(seen.size()) + " of " +
-                                          std::to_string(count) + " shards given)");
+  set.CheckComplete();
   return out;
 }
 

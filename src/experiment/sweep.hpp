@@ -14,24 +14,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "experiment/shards.hpp"
+
 namespace safelane {
 
 /// FNV-1a 64-bit hash of `text` as 16 lower-case hex digits (a fingerprint, not a security hash).
 std::string Fnv1a64Hex(const std::string& text);
 
-/// Shard I of N: the episodes i with i mod N == I (interleaved, so that every shard gets a
-/// similar mix of the family and about the same run time).
-struct ShardSpec {
-  int index = 0;
-  int count = 1;
-  /// "I/N" with 0 <= I < N <= 100000; throws InvalidParameter(field) otherwise.
-  static ShardSpec Parse(const std::string& text, const std::string& field = "--shard");
-  bool Contains(int episode) const { return episode % count == index; }
-  /// This shard's episodes among 0 .. episodes-1, ascending.
-  std::vector<int> Episodes(int episodes) const;
-  bool whole() const { return count == 1; }
-  std::string ToString() const { return std::to_string(index) + "/" + std::to_string(count); }
-};
 
 /// What makes two runs the same sweep: same scenario definition and settings, same seed and
 /// episode count, same variants and models, same build. `config_hash` fingerprints

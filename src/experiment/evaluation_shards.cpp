@@ -1,25 +1,15 @@
-#pragma once
-// Shards of `safelane evaluate` (docs/scaling.md): `evaluate --shard I/N --json F` writes the
-// additive sums of its tracks (vehicle_id mod N == I) with the evaluation's identity;
-// `safelane merge OUT F...` checks that the shards are one evaluation, each present once, adds
-// their sums and writes the file an unsharded `evaluate --json` writes.
-#include <algorithm>
-#include <map>
-#include <nlohmann/json.hpp>
-#include <string>
-#include <utility>
-#include <vector>
+#include "experiment/evaluation_shards.hpp"
 
-#include "cli/common_options.hpp"
+#include "core/provenance_json.hpp"
+#include "experiment/shards.hpp"
 #include "safelane/core/error.hpp"
-#include "safelane/prediction/evaluation.hpp"
-#include "experiment/sweep.hpp"
+#include "safelane/prediction/nn.hpp"
 
-namespace safelane::cli {
+namespace safelane {
 
-inline constexpr const char* kEvaluationShardFormat = "safelane-evaluation-shard";
 
-inline nlohmann::json EvaluationSumsToJson(const EvaluationSums& s) {
+
+nlohmann::json EvaluationSumsToJson(const EvaluationSums& s) {
   nlohmann::json leads = nlohmann::json::array();
   for (const EvaluationSums::Lead& l : s.leads)
     leads.push_back({{"lead_time_s", l.lead_time_s}, {"left_changes", l.left_changes},
@@ -32,7 +22,7 @@ inline nlohmann::json EvaluationSumsToJson(const EvaluationSums& s) {
           {"leads", leads}};
 }
 
-inline EvaluationSums EvaluationSumsFromJson(const nlohmann::json& j, const std::string& source) {
+EvaluationSums EvaluationSumsFromJson(const nlohmann::json& j, const std::string& source) {
   try {
     EvaluationSums s;
     s.samples = j.at("samples").get<long>();
@@ -61,22 +51,18 @@ inline EvaluationSums EvaluationSumsFromJson(const nlohmann::json& j, const std:
   }
 }
 
-/// The result file of an (unsharded or merged) evaluation: the metrics of `r` and what
-/// identifies the evaluation (model, data, split, configuration, ...).
-inline nlohmann::json EvaluationResultJson(const EvaluationResult& r, const nlohmann::json& identity) {
+nlohmann::json EvaluationResultJson(const EvaluationResult& r, const nlohmann::json& identity) {
   nlohmann::json j = nlohmann::json::parse(EvaluationToJsonText(r));
   for (const char* key : {"data", "model_source", "settings", "config"}) j[key] = identity.at(key);
-  j["provenance"] = ProvenanceJson();
+  j["provenance"] = ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()));
   return j;
 }
 
-inline bool IsEvaluationShard(const nlohmann::json& j) {
+bool IsEvaluationShard(const nlohmann::json& j) {
   return j.is_object() && j.contains("format") && j["format"] == kEvaluationShardFormat;
 }
 
-/// Checks that `shards` (path, content) are the N shards of one evaluation and returns the
-/// merged result file; every problem is an InputError naming the file.
-inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::string, nlohmann::json>>& shards) {
+nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::string, nlohmann::json>>& shards) {
   if (shards.empty()) throw InvalidParameter("SHARD", "no shard files given");
   for (const auto& [path, j] : shards)
     if (!IsEvaluationShard(j) || !j.contains("identity") || !j["identity"].is_object() || !j.contains("shard") ||
@@ -85,24 +71,17 @@ inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::str
   const nlohmann::json& identity = shards.front().second.at("identity");
   for (const char* key : {"horizons_s", "sample_period_s", "model", "settings", "data", "model_source", "config"})
     if (!identity.contains(key)) throw InputError(shards.front().first, 0, std::string("identity.") + key + ": missing");
-  std::map<int, std::string> seen;
-  int count = 0;
+  ShardSet set;
   EvaluationSums total;
   for (std::size_t i = 0; i < shards.size(); ++i) {
     const auto& [path, j] = shards[i];
-    if (!IsEvaluationShard(j)) throw InputError(path, 0, "not an evaluation shard (evaluate --shard I/N --json FILE)");
     if (j.at("identity") != identity) {
       std::string field = "identity";
       for (auto it = identity.begin(); it != identity.end(); ++it)
         if (!j["identity"].contains(it.key()) || j["identity"][it.key()] != it.value()) field = "identity." + it.key();
       throw InputError(path, 0, "belongs to another evaluation than " + shards.front().first + " (" + field + " differs)");
     }
-    const ShardSpec spec = ShardSpec::Parse(j.at("shard").get<std::string>(), path + ": shard");
-    if (i == 0) count = spec.count;
-    if (spec.count != count)
-      throw InputError(path, 0, "shard " + spec.ToString() + " of another split than " + shards.front().first);
-    if (seen.count(spec.index)) throw InputError(path, 0, "shard " + spec.ToString() + " is also " + seen[spec.index]);
-    seen[spec.index] = path;
+    set.Add(path, j.at("shard").get<std::string>());
     const EvaluationSums s = EvaluationSumsFromJson(j.at("sums"), path);
     if (i == 0)
       total = s;
@@ -113,12 +92,7 @@ inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::str
         throw InputError(path, 0, e.what());
       }
   }
-  if (static_cast<int>(seen.size()) != count) {
-    std::string missing;
-    for (int k = 0; k < count; ++k)
-      if (!seen.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k) + "/" + std::to_string(count);
-    throw InvalidParameter("SHARD", "missing shard(s) " + missing);
-  }
+  set.CheckComplete();
   EvaluationResult r;
   try {
     r = FinishEvaluation(total, identity.at("horizons_s").get<std::vector<double>>(),
@@ -132,8 +106,8 @@ inline nlohmann::json MergeEvaluationShards(const std::vector<std::pair<std::str
   out.erase("wall_time_s");  // not meaningful for a merge; the shards' own are in execution
   nlohmann::json walls = nlohmann::json::array();
   for (const auto& [path, j] : shards) walls.push_back(j.value("wall_time_s", 0.0));
-  out["execution"] = {{"merged_shards", count}, {"shard_wall_time_s", walls}};
+  out["execution"] = {{"merged_shards", set.count()}, {"shard_wall_time_s", walls}};
   return out;
 }
 
-}  // namespace safelane::cli
+}  // namespace safelane

@@ -1,7 +1,5 @@
-#pragma once
-// Parallel work in forked worker processes (Ipopt and MUMPS are not thread-safe, docs/mpc.md):
-// worker w runs items todo[w], todo[w + jobs], ... and writes one JSON line per item to a pipe;
-// the parent reads the pipes as the lines arrive. Used by `benchmark closed-loop` and `analyze`.
+#include "experiment/worker_processes.hpp"
+
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,17 +7,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <functional>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <string>
-#include <vector>
 
-namespace safelane::cli {
+namespace safelane {
 
-/// Runs `todo` in `jobs` forked worker processes (episodes todo[w], todo[w + jobs], ... in
-/// worker w) and hands every finished record to `on_record` in the parent as it arrives.
-inline void RunInWorkers(const std::vector<int>& todo, int jobs, const std::function<std::string(int)>& run_episode,
+void RunInWorkers(const std::vector<int>& todo, int jobs, const std::function<std::string(int)>& run_item,
                   const std::function<void(nlohmann::json)>& on_record) {
   std::vector<int> fds;
   std::vector<pid_t> pids;
@@ -32,7 +24,7 @@ inline void RunInWorkers(const std::vector<int>& todo, int jobs, const std::func
     if (pid == 0) {  // worker
       close(p[0]);
       for (std::size_t k = static_cast<std::size_t>(w); k < todo.size(); k += static_cast<std::size_t>(jobs)) {
-        const std::string line = run_episode(todo[k]);
+        const std::string line = run_item(todo[k]);
         for (std::size_t off = 0; off < line.size();) {
           const ssize_t n = write(p[1], line.data() + off, line.size() - off);
           if (n <= 0) _exit(3);
@@ -84,4 +76,4 @@ inline void RunInWorkers(const std::vector<int>& todo, int jobs, const std::func
   }
 }
 
-}  // namespace safelane::cli
+}  // namespace safelane

@@ -1,0 +1,281 @@
+// The Monte-Carlo sweep (safelane/experiment/monte_carlo.hpp). Phases: the sweep prepared and
+// checked (PrepareSweep), the episodes planned (journal, resume, shard), run in worker processes
+// or on MPI ranks and journalled as they arrive, then the shard's partial result or the
+// aggregated sweep written.
+#include "safelane/experiment/monte_carlo.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "core/provenance_json.hpp"
+#include "experiment/mpi_session.hpp"
+#include "experiment/sweep.hpp"
+#include "experiment/worker_processes.hpp"
+#include "safelane/core/error.hpp"
+#include "safelane/core/io.hpp"
+#include "safelane/core/version.hpp"
+#include "safelane/experiment/config.hpp"
+#include "safelane/prediction/nn.hpp"
+#include "safelane/prediction/predictors.hpp"
+
+namespace safelane {
+
+void MonteCarloOptions::Validate() const {
+  if (episodes < 1 || episodes > 1000000) throw InvalidParameter("episodes", "must be in [1, 1000000]");
+  if (jobs < 1 || jobs > 256) throw InvalidParameter("jobs", "must be in [1, 256]");
+  if (seed < 0) throw InvalidParameter("seed", "must be >= 0");
+  if (max_new_episodes < 0) throw InvalidParameter("max_new_episodes", "must be >= 0");
+  if (duration_s != 0.0 && !(duration_s > 0.0 && duration_s <= 3600.0))
+    throw InvalidParameter("duration_s", "must be in (0, 3600] s");
+  const ShardSpec spec = ShardSpec::Parse(shard, "shard");
+  if (result_path.empty() && !spec.whole()) throw InvalidParameter("shard", "needs a result file for the shard's partial result");
+  if (result_path.empty() && resume) throw InvalidParameter("resume", "needs a result file (the journal is FILE.partial.jsonl)");
+  if (result_path.empty() && max_new_episodes > 0)
+    throw InvalidParameter("max_new_episodes", "needs a result file (the journal keeps the episodes run)");
+  for (const std::string& v : variants) {
+    const std::vector<std::string> names = VariantNames();
+    if (std::find(names.begin(), names.end(), v) == names.end()) throw InvalidParameter("variants", "unknown variant \"" + v + "\"");
+  }
+  comparison.Validate("comparison");
+}
+
+namespace {
+
+// What defines a sweep, checked before any episode runs or any file is written: the family, the
+// variants, the effective configuration, and the identity a journal must match to be resumed.
+struct PreparedSweep {
+  Scenario base;
+  std::vector<std::string> variants;
+  ShardSpec shard;
+  nlohmann::json scenario_definition;
+  nlohmann::json config;  ///< {"closed_loop": ...}: recorded, and part of the identity
+  SweepIdentity id;
+};
+
+// The family, shortened to duration_s when given. Its members must fit in the shorter episode
+// (its lane request and events): the first member is drawn now, so that a duration too short is
+// refused with the reason before any episode runs or any file is written.
+Scenario ResolveFamily(const MonteCarloOptions& o) {
+  Scenario base = ResolveScenario(o.scenario);
+  if (!base.family) throw InvalidParameter("scenario", "scenario \"" + base.name + "\" has no randomised family");
+  if (o.duration_s > 0.0) {
+    if (o.duration_s < base.time_step_s) throw InvalidParameter("duration_s", "must be at least one time step");
+    base.duration_s = o.duration_s;
+    try {
+      SampleScenario(base, static_cast<std::uint64_t>(o.seed));
+    } catch (const InputError& e) {
+      std::ostringstream d;
+      d << o.duration_s;
+      throw InvalidParameter("duration_s", "the scenario's family does not fit in " + d.str() + " s: " + e.what());
+    }
+  }
+  return base;
+}
+
+PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
+  o.Validate();
+  PreparedSweep p;
+  p.shard = ShardSpec::Parse(o.shard, "shard");
+  p.base = ResolveFamily(o);
+  p.variants = o.variants.empty() ? VariantNames() : o.variants;
+  const std::string& models = o.comparison.models;
+  for (const std::string& v : p.variants)
+    if (v != "oracle") MakePredictor(VariantPredictorName(v, models));  // fail now on a missing model
+
+  p.scenario_definition = ScenarioToJson(p.base);
+  p.id.scenario = p.base.name;
+  p.id.seed = o.seed;
+  p.id.episodes = o.episodes;
+  p.id.variants = p.variants;
+  p.id.models = models;
+  p.id.commit = GetBuildInfo().commit;
+  // The effective configuration (docs/configuration.md): recorded in the result, and part of
+  // the sweep's identity, so a journal of another configuration is not resumed.
+  p.config = {{"closed_loop", ConfigToJson(o.comparison)}};
+  p.id.SetConfig({{"scenario_definition", p.scenario_definition}, {"models", models}, {"variants", p.variants},
+                  {"config", p.config}});
+  return p;
+}
+
+/// One episode under every variant, as one JSON line.
+std::string RunEpisodeLine(const Scenario& base, int index, long long seed, const std::vector<std::string>& variants,
+                           const ComparisonOptions& copt) {
+  nlohmann::json line = {{"episode", index}, {"seed", seed + index}, {"variants", nlohmann::json::object()}};
+  try {
+    const Scenario s = SampleScenario(base, static_cast<std::uint64_t>(seed + index));
+    line["sampled"] = SampledParametersJson(s);
+    for (const std::string& v : variants) {
+      const VariantRun run = RunVariant(s, v, copt);
+      nlohmann::json m = MetricsJson(run.metrics);
+      m["status"] = run.episode.status;
+      line["variants"][v] = m;
+    }
+  } catch (const std::exception& e) {
+    line["error"] = e.what();
+  }
+  return line.dump() + "\n";
+}
+
+// Rank 0 opens (or resumes) the journal and lists the shard's episodes still to run; under MPI
+// the list reaches every rank. False when rank 0 failed (it reports why).
+bool PlanEpisodes(const MonteCarloOptions& o, const PreparedSweep& p, MpiSession& mpi,
+                  std::optional<SweepJournal>& journal, std::map<int, nlohmann::json>& done, std::vector<int>& todo) {
+  bool failed = false;
+  if (mpi.rank() == 0) {
+    try {
+      if (!o.result_path.empty()) {
+        journal.emplace(o.result_path + ".partial.jsonl", p.id, p.shard, o.resume);
+        done = journal->recorded();
+      }
+      for (int i : p.shard.Episodes(o.episodes))
+        if (!done.count(i)) todo.push_back(i);
+      if (o.max_new_episodes > 0 && static_cast<int>(todo.size()) > o.max_new_episodes) todo.resize(o.max_new_episodes);
+    } catch (...) {
+      failed = true;
+      if (mpi.size() > 1) mpi.Broadcast(todo, failed);  // tell the other ranks before failing
+      throw;
+    }
+  }
+  if (mpi.size() > 1) mpi.Broadcast(todo, failed);
+  return !failed;
+}
+
+// Runs the episodes of `todo`: under MPI rank r runs todo[r], todo[r + K], ... in its own
+// process and rank 0 also receives the others' records; else in `o.jobs` worker processes.
+// Returns the number of worker processes (1 under MPI).
+int RunEpisodes(const MonteCarloOptions& o, const std::vector<int>& todo, MpiSession& mpi,
+                const std::function<std::string(int)>& run_episode,
+                const std::function<void(nlohmann::json)>& on_record) {
+  if (mpi.size() > 1) {
+    int ranks_done = 0;
+    const auto on_text = [&](const std::string& text) { on_record(nlohmann::json::parse(text)); };
+    for (std::size_t k = static_cast<std::size_t>(mpi.rank()); k < todo.size(); k += static_cast<std::size_t>(mpi.size())) {
+      std::string line = run_episode(todo[k]);
+      if (mpi.rank() == 0) {
+        on_text(line);
+        mpi.Receive(false, ranks_done, on_text);
+      } else {
+        mpi.Send(line, false);
+      }
+    }
+    if (mpi.rank() != 0) {
+      mpi.Send("", true);
+      return 1;
+    }
+    mpi.Receive(true, ranks_done, on_text);
+    return 1;
+  }
+  if (todo.empty()) return 1;
+  const int jobs = std::min<int>(o.jobs, static_cast<int>(todo.size()));
+  RunInWorkers(todo, jobs, run_episode, on_record);
+  return jobs;
+}
+
+// How the sweep ran: processes, shard, resumed and new episodes, wall time, and the peak resident
+// memory [KiB, Linux ru_maxrss] of this process and of the largest finished worker.
+nlohmann::json ExecutionJson(int jobs, const MpiSession& mpi, const ShardSpec& shard, std::size_t resumed,
+                             std::size_t new_done, double wall_s) {
+  rusage self{}, children{};
+  getrusage(RUSAGE_SELF, &self);
+  getrusage(RUSAGE_CHILDREN, &children);
+  return {{"jobs", jobs},
+          {"mpi_ranks", mpi.size()},
+          {"shard", shard.ToString()},
+          {"resumed_episodes", resumed},
+          {"new_episodes", new_done},
+          {"wall_s", wall_s},
+          {"peak_rss_kib", self.ru_maxrss},
+          {"peak_rss_kib_workers", children.ru_maxrss}};
+}
+
+// The records as a result file (a shard's partial result, or the aggregated sweep) and as CSV;
+// the journal goes once both are written.
+void WriteSweepFiles(const std::string& json_path, const std::string& text, const std::vector<std::string>& variants,
+                     const std::map<int, nlohmann::json>& done, std::optional<SweepJournal>& journal) {
+  WriteFileAtomically(EpisodeRecordsCsvPath(json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
+  WriteFileAtomically(json_path, [&](std::ostream& os) { os << text; });
+  if (journal) journal->Remove();
+}
+
+// The shard's partial result or the aggregated sweep, with what they were made with.
+std::string ResultText(const MonteCarloOptions& o, const PreparedSweep& p, const std::map<int, nlohmann::json>& done,
+                       const nlohmann::json& execution) {
+  const nlohmann::json provenance = ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()));
+  // A wall-clock limit on the MPC (closed_loop.controller.mpc.ipopt.max_wall_time_s) makes the
+  // episodes depend on the machine's speed; time-limited steps are in each variant's mpc_faults.
+  const bool depends_on_wall_clock = o.comparison.controller.mpc.ipopt.DependsOnWallClock();
+  if (!p.shard.whole()) {
+    nlohmann::json part = ShardResultJson(p.id, p.shard, p.scenario_definition, done, provenance, execution);
+    part["config"] = p.config;
+    part["depends_on_wall_clock"] = depends_on_wall_clock;
+    return part.dump(1) + '\n';
+  }
+  nlohmann::json out = AggregateSweep(p.id, p.scenario_definition, done);
+  out["provenance"] = provenance;
+  out["config"] = p.config;  // rerun: --config <this file> with the same flags
+  out["depends_on_wall_clock"] = depends_on_wall_clock;
+  out["execution"] = execution;
+  out["wall_s"] = execution.at("wall_s");
+  return SweepResultText(out);
+}
+
+}  // namespace
+
+MonteCarloOutcome RunMonteCarlo(const MonteCarloOptions& o, const std::function<void(const MonteCarloProgress&)>& on_progress) {
+  const PreparedSweep p = PrepareSweep(o);
+  MpiSession mpi;
+  if (mpi.size() > 1 && o.jobs > 1)
+    throw InvalidParameter("jobs", "under mpirun every rank is one process: use mpirun -np K instead of worker processes");
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  std::optional<SweepJournal> journal;
+  std::map<int, nlohmann::json> done;
+  std::vector<int> todo;
+  MonteCarloOutcome out;
+  out.scenario = p.base.name;
+  out.variants = p.variants;
+  out.mpi_ranks = mpi.size();
+  if (!PlanEpisodes(o, p, mpi, journal, done, todo))
+    throw std::runtime_error("rank 0 failed before the sweep started");  // rank 0 reports why
+  out.resumed = done.size();
+  out.expected = p.shard.Episodes(o.episodes).size();
+  if (journal) out.journal_path = journal->path();
+  const auto on_record = [&](nlohmann::json j) {
+    const int episode = j.at("episode").get<int>();
+    if (journal) journal->Append(j);
+    done[episode] = std::move(j);
+    ++out.new_episodes;
+    if (on_progress) on_progress({p.base.name, done.size(), out.expected, out.new_episodes, todo.size(), elapsed()});
+  };
+  const int jobs = RunEpisodes(o, todo, mpi,
+                               [&](int i) { return RunEpisodeLine(p.base, i, o.seed, p.variants, o.comparison); }, on_record);
+  out.processes = mpi.size() > 1 ? mpi.size() : jobs;
+  if (mpi.rank() != 0) {
+    out.state = MonteCarloOutcome::State::kPeerRank;
+    return out;
+  }
+  out.recorded = done.size();
+  if (out.new_episodes != todo.size())
+    throw std::runtime_error("only " + std::to_string(out.new_episodes) + " of " + std::to_string(todo.size()) +
+                             " episodes reported");
+  out.wall_s = elapsed();
+  if (done.size() != out.expected) {
+    out.state = MonteCarloOutcome::State::kStopped;
+    return out;
+  }
+  for (const auto& [i, j] : done)
+    if (j.contains("error")) out.errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
+  const nlohmann::json execution = ExecutionJson(jobs, mpi, p.shard, out.resumed, out.new_episodes, out.wall_s);
+  out.result_text = ResultText(o, p, done, execution);
+  out.state = p.shard.whole() ? MonteCarloOutcome::State::kComplete : MonteCarloOutcome::State::kShardWritten;
+  if (!o.result_path.empty()) WriteSweepFiles(o.result_path, out.result_text, p.variants, done, journal);
+  return out;
+}
+
+}  // namespace safelane
