@@ -117,10 +117,10 @@ TEST_CASE("every MPC variant brakes behind the truck without collision", "[integ
     // plant's allowed deviation from the plan.
     const MpcControllerOptions c;
     const double ego_width_m = VehicleParameters::Bmw320i().geometry.width_m;  // the scenario's ego ("bmw-320i")
-    const double corridor_m = 0.5 * Highway(s.road).lane_width_m() - 0.5 * ego_width_m + c.lane_overhang_m;
+    const double corridor_m = 0.5 * Highway(s.road).lane_width_m() - 0.5 * ego_width_m + c.decision.lane_overhang_m;
     double max_offset_m = 0.0;
     for (const StepRecord& r : run.steps) max_offset_m = std::max(max_offset_m, std::abs(r.ego.y_m));
-    CHECK(max_offset_m <= corridor_m + MpcController::kLaneDeviationTolerance_m);
+    CHECK(max_offset_m <= corridor_m + LaneChangeDecision::kLaneDeviationTolerance_m);
     double first = NAN;
     for (const StepRecord& r : run.steps)
       if (r.command.accel_mps2 < -1.0) {
@@ -146,8 +146,8 @@ TEST_CASE("a lane change the MPC turns back from is aborted, not completed in a 
   // tested with the commitment off (the next test has it on).
   const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
   ComparisonOptions o = Options();
-  o.controller.follow_leader = false;
-  o.controller.commit_after_crossing = false;
+  o.controller.decision.follow_leader = false;
+  o.controller.decision.commit_after_crossing = false;
   const VariantRun run = RunVariant(s, "cv", o);
   CHECK_FALSE(run.metrics.collision);
   CHECK(run.metrics.fallbacks == 0);
@@ -247,7 +247,7 @@ TEST_CASE("a car following a truck rests at the safe distance instead of pressin
   ComparisonOptions o = Options();
   o.models = "sim";
   auto calm = [&](bool follow) {
-    o.controller.follow_leader = follow;
+    o.controller.decision.follow_leader = follow;
     const VariantRun run = RunVariant(s, "nio", o);
     std::vector<int> iterations;
     double min_gap = 1e9;

@@ -59,7 +59,7 @@ TEST_CASE("a lane change past the marking is completed, not undone (base lane ch
   CHECK(std::none_of(at_commit, committed.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }));
 
   // Without the rule the same episode is undone (the test fails when the rule is removed).
-  o.controller.commit_after_crossing = false;
+  o.controller.decision.commit_after_crossing = false;
   const VariantRun free = RunVariant(s, "nio", o);
   CHECK(ReturnedAfterCrossing(free, s.ego.lane, s.ego.target_lane));
   CHECK(free.metrics.lane_change_reversals >= 1);
@@ -73,7 +73,7 @@ TEST_CASE("a committed change whose target-lane leader brakes is resolved by bra
   const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 22);
   ComparisonOptions o;
   o.models = "ngsim";
-  o.controller.follow_leader = false;
+  o.controller.decision.follow_leader = false;
   const VariantRun run = RunVariant(s, "cv", o);
   CHECK_FALSE(ReturnedAfterCrossing(run, s.ego.lane, s.ego.target_lane));
   CHECK(run.metrics.lane_change_completed);

@@ -1,6 +1,6 @@
 safelane_add_test(test_sim LABEL unit
   SOURCES test_models.cpp test_traffic.cpp test_plant.cpp test_scenario.cpp test_observer.cpp test_dataset.cpp
-    test_following.cpp test_summaries.cpp test_strict_json.cpp
+    test_summaries.cpp test_strict_json.cpp
   DEPS safelane::experiment safelane::prediction safelane_nmpc_problems nlohmann_json::nlohmann_json)
 target_compile_definitions(test_sim PRIVATE SAFELANE_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 safelane_add_test(test_sim_integration LABEL integration

@@ -26,14 +26,16 @@ struct NameCounter {
   void Skip(const char* name) { Add(name); }
 };
 
+// `flattened`: members whose fields VisitFields lists in the struct's own section (one member,
+// its fields' names) add their field count less one.
 template <typename T>
-void CheckEveryFieldNamed(const char* type_name) {
+void CheckEveryFieldNamed(const char* type_name, std::size_t flattened = 0) {
   INFO(type_name);
   NameCounter counter;
   const T value{};
   T::VisitFields(counter, value);
   CHECK(counter.duplicates == 0);
-  CHECK(counter.names.size() == test::AggregateFieldCount<T>());
+  CHECK(counter.names.size() == test::AggregateFieldCount<T>() + flattened);
 }
 
 }  // namespace
@@ -63,7 +65,9 @@ TEST_CASE("config fields: every member of every configuration struct is visited 
   SAFELANE_CHECK_FIELDS(MpcRealTimeOptions);
   SAFELANE_CHECK_FIELDS(IpoptSettings);
   SAFELANE_CHECK_FIELDS(MpcSettings);
-  SAFELANE_CHECK_FIELDS(MpcControllerOptions);
+  SAFELANE_CHECK_FIELDS(LaneChangeDecisionOptions);
+  CheckEveryFieldNamed<MpcControllerOptions>("MpcControllerOptions",
+                                             test::AggregateFieldCount<LaneChangeDecisionOptions>() - 1);
   SAFELANE_CHECK_FIELDS(ObserverOptions);
   SAFELANE_CHECK_FIELDS(DynamicBicycleOptions);
   SAFELANE_CHECK_FIELDS(CvodeOptions);

@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "safelane/safety/safe_distance_model.hpp"
-#include "safelane/sim/mpc_controller.hpp"
+#include "safelane/planning/lane_change_decision.hpp"
 
 using namespace safelane;
 
@@ -27,7 +27,7 @@ VehicleTrack Vehicle(int id, double x_m, double y_m, double speed_mps, double le
 
 }  // namespace
 
-TEST_CASE("the following speed asks for what the safe distance to the vehicles ahead allows", "[unit][sim]") {
+TEST_CASE("the following speed asks for what the safe distance to the vehicles ahead allows", "[unit][planning]") {
   const Highway road;  // 3 lanes of 3.75 m; lane 2's centre at y = 0
   const SafeDistanceModel& model = *DefaultSafeDistanceModel();
   VehicleState ego;
