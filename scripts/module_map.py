@@ -15,15 +15,17 @@ import sys
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 # Data-flow order (src/CMakeLists.txt), then the program on top.
-MODULES = ["core", "dynamics", "prediction", "safety", "planning", "control", "sim", "analysis"]
+MODULES = ["core", "dynamics", "prediction", "safety", "planning", "control", "traffic", "sim", "experiment", "analysis"]
 WHAT = {
     "core": "geometry, highway, trajectories, statistics, provenance, field lists, errors, atomic writes",
     "dynamics": "kinematic and dynamic bicycle models, tyres, vehicle parameters, CVODE integrator",
     "prediction": "NGSIM readers, data protocol, CV/CA/NIO/LSTM/intention predictors, training, evaluation",
     "safety": "Gipps distance with body length, RSS, RAI, surrogate measures, collision test",
-    "planning": "cubic lane-change path and its NLopt tuning",
+    "planning": "cubic lane-change path and its NLopt tuning; the lane-change decision layer (gap acceptance, abort, point of no return, corridor, car following)",
     "control": "nonlinear MPC on Ipopt (NLP, derivatives, warm starts, fallbacks, real-time mode)",
-    "sim": "IDM/MOBIL traffic, ego plant, observer, MPC controller and decision rules, scenarios, episodes, comparison, Monte-Carlo sweeps, configuration files",
+    "traffic": "IDM, MOBIL, drivers and their distributions, the traffic world, scenarios and randomised families",
+    "sim": "the closed loop: ego plant, observer, controllers (IDM baseline, MPC with its predictor), oracle predictor, episodes",
+    "experiment": "comparison of variants and its metrics, Monte-Carlo sweeps (journal, resume, shards, merge, workers, MPI), traffic data sets, configuration files",
     "analysis": "planned lane changes against NGSIM drivers, gap sweeps",
 }
 
@@ -73,7 +75,7 @@ def dot():
     for m in MODULES:
         for d in deps(m):
             out.append(f"  {d} -> {m};")
-    out.append("  analysis -> cli; sim -> cli;")
+    out.append("  analysis -> cli; experiment -> cli;")
     out.append('  cli -> report [style=dashed, label="result files"];')
     out.append("}")
     return "\n".join(out)

@@ -1,4 +1,4 @@
-#include "safelane/analysis/report.hpp"
+#include "analysis/report.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -126,7 +126,11 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
     for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
       IpoptSettings& ip = settings->ipopt;
       if (!o.ipopt_overrides.empty()) {
-        ConfigFile overrides{o.config->path, {{"ipopt", o.ipopt_overrides}}};
+        ConfigFile overrides;
+        overrides.path = o.config->path;
+        nlohmann::json root = nlohmann::json::object();
+        root["ipopt"] = o.ipopt_overrides;
+        overrides.sections = std::make_shared<const ConfigSections>(ConfigSections{root});
         LoadConfigSection(overrides, "ipopt", ip);  // only the keys the file gives
       }
       if (o.warm_start != "default") ip.warm_start_multipliers = o.warm_start == "primal-dual";
@@ -188,7 +192,7 @@ static const SubcommandRegistrar kBenchmarkNmpc("benchmark nmpc", [](CLI::App& a
   opts->config = AddConfigOption(
       sub,
       [opts](const ConfigFile& f) {
-        if (f.Has("ipopt")) opts->ipopt_overrides = f.root["ipopt"];  // checked by LoadConfigFile
+        if (f.Has("ipopt")) opts->ipopt_overrides = ConfigRoot(f)["ipopt"];  // checked by LoadConfigFile
       },
       "ipopt: overrides applied to both problems");
   sub->add_option("--json", opts->json_path, "Write the results to this JSON file")->check(kWritableFile);

@@ -25,7 +25,7 @@
 #include "core/provenance_json.hpp"
 #include "safelane/prediction/nn.hpp"
 #include "safelane/experiment/comparison.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 namespace safelane::cli {
 
@@ -71,9 +71,9 @@ inline std::shared_ptr<ConfigState> AddConfigOption(CLI::App* sub, std::function
           // would ignore (e.g. "rai" for simulate) would look applied and silently not be.
           // A result or model file records more than one command reads: taken as it is.
           if (!f.recorded)
-            for (auto it = f.root.begin(); it != f.root.end(); ++it)
-              if (std::find(reads.begin(), reads.end(), it.key()) == reads.end())
-                throw InputError(path, 0, "section \"" + it.key() + "\" is not read by this command (it reads " +
+            for (const std::string& name : f.SectionNames())
+              if (std::find(reads.begin(), reads.end(), name) == reads.end())
+                throw InputError(path, 0, "section \"" + name + "\" is not read by this command (it reads " +
                                               sections.substr(0, sections.find(':')) + ")");
           apply(f);
         } catch (...) {

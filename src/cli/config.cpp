@@ -7,7 +7,7 @@
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
 #include "safelane/core/io.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 namespace safelane::cli {
 namespace {
@@ -22,7 +22,7 @@ int RunConfig(const ConfigCliOptions& o) {
     const ConfigFile f = LoadConfigFile(o.check);
     if (!o.quiet) {
       std::cout << o.check << ": ok (sections:";
-      for (const auto& item : f.root.items()) std::cout << " " << item.key();
+      for (const std::string& name : f.SectionNames()) std::cout << " " << name;
       std::cout << ")\n";
     }
     return kExitOk;

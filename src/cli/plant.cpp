@@ -17,7 +17,7 @@
 #include "safelane/dynamics/dynamic_bicycle.hpp"
 #include "safelane/dynamics/kinematic_bicycle.hpp"
 #include "safelane/dynamics/open_loop.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 namespace safelane::cli {
 

@@ -11,7 +11,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/statistics.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"

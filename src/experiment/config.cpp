@@ -1,4 +1,4 @@
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -185,8 +185,9 @@ void CheckSection(const ConfigFile& f, const std::string& section, T defaults) {
 }
 
 void CheckAllSections(const ConfigFile& f) {
-  if (!f.root.is_object()) throw InputError(f.path, 0, "a configuration file must be a JSON object of sections");
-  for (const auto& item : f.root.items()) {
+  const json& root = ConfigRoot(f);
+  if (!root.is_object()) throw InputError(f.path, 0, "a configuration file must be a JSON object of sections");
+  for (const auto& item : root.items()) {
     const std::string& s = item.key();
     if (s == "closed_loop") CheckSection(f, s, ComparisonOptions{});
     else if (s == "ipopt") CheckSection(f, s, IpoptSettings{});
@@ -215,8 +216,9 @@ void CheckAllSections(const ConfigFile& f) {
 
 template <typename T>
 bool LoadConfigSection(const ConfigFile& file, const std::string& section, T& out) {
-  const auto it = file.root.find(section);
-  if (it == file.root.end()) return false;
+  const json& root = ConfigRoot(file);
+  const auto it = root.find(section);
+  if (it == root.end()) return false;
   try {
     T value = out;
     FromJ(*it, value, section);
@@ -283,11 +285,29 @@ nlohmann::json DefaultConfig(const std::string& section) {
   return json{{section, v}};
 }
 
+const json& ConfigRoot(const ConfigFile& file) {
+  static const json kEmpty = json::object();
+  return file.sections ? file.sections->root : kEmpty;
+}
+
+bool ConfigFile::Has(const std::string& section) const { return ConfigRoot(*this).contains(section); }
+
+std::vector<std::string> ConfigFile::SectionNames() const {
+  std::vector<std::string> names;
+  const json& root = ConfigRoot(*this);
+  if (root.is_object())
+    for (const auto& item : root.items()) names.push_back(item.key());
+  return names;
+}
+
+std::string DefaultConfigText(const std::string& section) { return DefaultConfig(section).dump(2); }
+
 ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
   ConfigFile f;
   f.path = source;
+  json root;
   try {
-    f.root = json::parse(text);
+    root = json::parse(text);
   } catch (const json::parse_error& e) {
     // byte offset -> line
     long line = 1;
@@ -298,20 +318,21 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
   }
   // A result file: its recorded configuration.
-  if (f.root.is_object() && f.root.contains("config") && f.root.contains("provenance")) {
-    const json cfg = f.root["config"];
+  if (root.is_object() && root.contains("config") && root.contains("provenance")) {
+    json cfg = root["config"];
     if (!cfg.is_object()) throw InputError(source, 0, "config: the recorded configuration must be an object");
-    f.root = cfg;
+    root = std::move(cfg);
     f.recorded = true;
-  } else if (f.root.is_object() && f.root.contains("content") && f.root["content"].is_object() &&
-             f.root["content"].contains("training") && f.root["content"]["training"].is_object()) {
+  } else if (root.is_object() && root.contains("content") && root["content"].is_object() &&
+             root["content"].contains("training") && root["content"]["training"].is_object()) {
     // A model file (prediction/model.hpp): the training record's configuration.
-    const json& training = f.root["content"]["training"];
+    const json& training = root["content"]["training"];
     if (!training.contains("config") || !training["config"].is_object())
       throw InputError(source, 0, "content.training.config: this model file records no configuration (trained before it was recorded)");
-    f.root = json(training["config"]);
+    root = json(training["config"]);
     f.recorded = true;
   }
+  f.sections = std::make_shared<const ConfigSections>(ConfigSections{std::move(root)});
   try {
     CheckAllSections(f);
   } catch (const json::exception& e) {

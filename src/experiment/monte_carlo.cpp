@@ -20,7 +20,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 #include "safelane/prediction/nn.hpp"
 #include "safelane/prediction/predictors.hpp"
 

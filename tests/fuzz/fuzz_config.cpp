@@ -8,7 +8,7 @@
 #include <string>
 
 #include "safelane/core/error.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 namespace {
 template <typename T>

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "safelane/core/error.hpp"
-#include "safelane/experiment/config.hpp"
+#include "experiment/config_json.hpp"
 
 using namespace safelane;
 using nlohmann::json;

@@ -21,10 +21,9 @@
 // so a file needs only the values it changes. Infinite values are written as the strings "inf"
 // and "-inf" (JSON has no infinity); numbers are written with enough digits to read back
 // identically, so defaults -> file -> load gives the same structs.
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "safelane/control/mpc.hpp"
 #include "safelane/dynamics/vehicle_parameters.hpp"
@@ -38,55 +37,27 @@
 
 namespace safelane {
 
-/// JSON of each parameter struct (every field, in declaration order).
-nlohmann::json ConfigToJson(const VehicleParameters& p);
-nlohmann::json ConfigToJson(const TyreParameters& p);
-nlohmann::json ConfigToJson(const GippsParameters& p);
-nlohmann::json ConfigToJson(const RssParameters& p);
-nlohmann::json ConfigToJson(const RaiParameters& p);
-nlohmann::json ConfigToJson(const LaneChangePlannerParameters& p);
-nlohmann::json ConfigToJson(const IpoptSettings& p);
-nlohmann::json ConfigToJson(const MpcSettings& p);
-nlohmann::json ConfigToJson(const MpcControllerOptions& p);
-nlohmann::json ConfigToJson(const EpisodeOptions& p);  ///< without the on_step hook and `record`
-nlohmann::json ConfigToJson(const ComparisonOptions& p);
-nlohmann::json ConfigToJson(const TrainOptions& p);    ///< without checkpoint_path and resume (command-line only)
-nlohmann::json ConfigToJson(const ProtocolOptions& p);
-
-/// Reads the members present in `j` into `out` (absent members keep their value). An unknown
-/// member or a value of the wrong type throws InvalidParameter naming `key` + ".member"; the
-/// values are not validated here (LoadConfigSection does that).
-void ConfigFromJson(const nlohmann::json& j, VehicleParameters& out, const std::string& key = "vehicle");
-void ConfigFromJson(const nlohmann::json& j, TyreParameters& out, const std::string& key = "tyre");
-void ConfigFromJson(const nlohmann::json& j, GippsParameters& out, const std::string& key = "gipps");
-void ConfigFromJson(const nlohmann::json& j, RssParameters& out, const std::string& key = "rss");
-void ConfigFromJson(const nlohmann::json& j, RaiParameters& out, const std::string& key = "rai");
-void ConfigFromJson(const nlohmann::json& j, LaneChangePlannerParameters& out, const std::string& key = "planner");
-void ConfigFromJson(const nlohmann::json& j, IpoptSettings& out, const std::string& key = "ipopt");
-void ConfigFromJson(const nlohmann::json& j, MpcSettings& out, const std::string& key = "mpc");
-void ConfigFromJson(const nlohmann::json& j, MpcControllerOptions& out, const std::string& key = "controller");
-void ConfigFromJson(const nlohmann::json& j, EpisodeOptions& out, const std::string& key = "episode");
-void ConfigFromJson(const nlohmann::json& j, ComparisonOptions& out, const std::string& key = "closed_loop");
-void ConfigFromJson(const nlohmann::json& j, TrainOptions& out, const std::string& key = "train");
-void ConfigFromJson(const nlohmann::json& j, ProtocolOptions& out, const std::string& key = "protocol");
-
-/// The sections `safelane config --defaults` prints, in order ("all" prints them together),
-/// plus "scenario" (the built-in lane-change scenario, in the scenario format of
-/// docs/simulation.md; scenarios are separate files given with --scenario).
+/// The sections a configuration file can have (and "all" for `config --defaults`). The JSON of
+/// each parameter struct (ConfigToJson, ConfigFromJson, DefaultConfig) is in
+/// src/experiment/config_json.hpp: nlohmann/json stays out of the public headers.
 const std::vector<std::string>& ConfigSectionNames();
-/// The complete default file of a section (`{"<section>": {...}}`), or of all sections;
-/// "scenario" gives the scenario file itself. Throws InvalidParameter for another name.
-nlohmann::json DefaultConfig(const std::string& section);
+/// The complete default file of a section (`{"<section>": {...}}`, indented JSON text), or of
+/// all sections; "scenario" gives the scenario file itself. Throws InvalidParameter for another name.
+std::string DefaultConfigText(const std::string& section);
+
+/// The parsed sections of a configuration file (defined in src/experiment/config_json.hpp).
+struct ConfigSections;
 
 /// A parsed configuration file. A result file of the toolkit (simulate's summary.json, the
 /// benchmarks' and evaluate's JSON) records its effective configuration in a "config" member:
 /// given such a file, the configuration is that member, so a result reruns with
 /// `--config result.json`.
 struct ConfigFile {
-  std::string path;     ///< for error messages
-  nlohmann::json root;  ///< the sections
+  std::string path;      ///< for error messages
   bool recorded = false; ///< the configuration recorded in a result or model file (not a plain configuration file)
-  bool Has(const std::string& section) const { return root.contains(section); }
+  std::shared_ptr<const ConfigSections> sections;
+  bool Has(const std::string& section) const;
+  std::vector<std::string> SectionNames() const;
 };
 
 /// Reads and checks a configuration file: a missing file, bad JSON, an unknown section, an
