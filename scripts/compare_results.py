@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Checks that two result sets of the toolkit agree, timing and provenance aside.
+"""Checks that two result sets of the toolkit agree, timing, provenance and execution aside.
 
     scripts/compare_results.py A B
     scripts/compare_results.py --episodes A.json B.json
@@ -51,6 +51,10 @@ IGNORED_JSON_KEYS = [
     "steps_over_*period",          # simulate, sweep: steps whose solve took over half / all of the period
     "over_controller_limit", "over_period",  # nmpc: solves over the controller's limit / the period
     "peak_rss_kib*",               # closed-loop execution: memory high-water mark of the processes
+    # How a Monte-Carlo sweep was executed: worker processes, MPI ranks, shard, episodes resumed
+    # from a journal or run anew, the merged shards' records (NonDeterministicResultKeys in
+    # src/sim/sweep.cpp): a sharded, resumed or MPI run has the same results as one process.
+    "execution",
 ]
 
 # CSV columns that are timings (timeseries.csv: the wall time of each MPC solve).
@@ -206,7 +210,7 @@ def main(argv):
     argv = [argv[0]] + args
     diffs = compare_episode_records(argv[1], argv[2]) if episodes else compare(argv[1], argv[2])
     if not diffs:
-        print(f"identical apart from timing and provenance: {argv[1]} and {argv[2]}")
+        print(f"identical apart from timing, provenance and execution: {argv[1]} and {argv[2]}")
         return 0
     print(f"{len(diffs)} difference(s) between A = {argv[1]} and B = {argv[2]}:")
     for d in diffs[:MAX_REPORTED]:

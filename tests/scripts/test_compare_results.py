@@ -90,6 +90,37 @@ class CompareResults(unittest.TestCase):
         self.assertIn("only in A", out)
 
 
+class CompareSweepExecution(unittest.TestCase):
+    """The execution record of a sweep (processes, MPI ranks, shards, resumed episodes) says how
+    the result was made, not what it is: a merged, resumed run equals one process."""
+    SINGLE = {"episodes": 2, "variants": {"cv": {"max_rai_gap": {"mean": 0.02}}},
+              "execution": {"jobs": 1, "mpi_ranks": 1, "shard": "0/1", "new_episodes": 2, "resumed_episodes": 0}}
+
+    def run_on(self, b):
+        with tempfile.TemporaryDirectory() as d:
+            pa, pb = os.path.join(d, "a.json"), os.path.join(d, "b.json")
+            with open(pa, "w") as f:
+                json.dump(self.SINGLE, f)
+            with open(pb, "w") as f:
+                json.dump(b, f)
+            p = subprocess.run([sys.executable, SCRIPT, pa, pb], capture_output=True, text=True)
+            return p.returncode, p.stdout
+
+    def test_a_merged_resumed_run_passes(self):
+        merged = copy.deepcopy(self.SINGLE)
+        merged["execution"] = {"merged_shards": 2, "shards": [{"shard": "0/2", "resumed_episodes": 1},
+                                                              {"shard": "1/2", "resumed_episodes": 0}]}
+        code, out = self.run_on(merged)
+        self.assertEqual(code, 0, out)
+
+    def test_a_changed_result_beside_it_fails(self):
+        other = copy.deepcopy(self.SINGLE)
+        other["variants"]["cv"]["max_rai_gap"]["mean"] = 0.03
+        code, out = self.run_on(other)
+        self.assertEqual(code, 1)
+        self.assertIn("max_rai_gap.mean", out)
+
+
 class CompareEpisodeRecords(unittest.TestCase):
     RECORDS = [{"episode": k, "seed": k + 1, "variants": {"cv": {"max_rai_gap": 0.01 * k, "solve_ms_p99": 20.0 + k}}}
                for k in range(4)]
