@@ -12,7 +12,12 @@ packages=(
   python3-scipy python3-statsmodels python3-pytest   # safelane report's statistics and their tests
   libopenmpi-dev openmpi-bin                         # MPI mode of benchmark closed-loop (optional at build time)
   clang-14 libclang-rt-14-dev                        # libFuzzer harnesses (tests/fuzz, CI's fuzz step)
+  slurm-wlm munge                                    # the Slurm job-array test (tests/cluster, scripts/slurm)
 )
+# slurm-wlm and munge start no daemon here: their postinst calls invoke-rc.d, which starts
+# nothing without a known runlevel (no init system, as on CI) or when policy-rc.d forbids it,
+# and under systemd slurmd/slurmctld wait for /etc/slurm/slurm.conf (ConditionPathExists).
+# The test starts its own cluster (tests/cluster/local_cluster.sh).
 
 missing=()
 for p in "${packages[@]}"; do

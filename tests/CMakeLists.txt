@@ -18,7 +18,7 @@ function(safelane_add_test name)
     ENVIRONMENT "SAFELANE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-foreach(module core dynamics prediction safety planning control sim analysis closed_loop cli reliability scale)
+foreach(module core dynamics prediction safety planning control sim analysis closed_loop cli reliability scale cluster)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
