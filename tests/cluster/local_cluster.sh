@@ -37,6 +37,14 @@ pidfiles() { echo "$dir/run/slurmd.pid $dir/run/slurmctld.pid $dir/munge/munged.
 
 stop_daemons() {
   local pf pid i
+  # Jobs first, while slurmctld is up: their processes would outlive the daemons.
+  if [ -s "$dir/run/slurmctld.pid" ] && kill -0 "$(cat "$dir/run/slurmctld.pid")" 2>/dev/null; then
+    SLURM_CONF=$conf scancel --user="$(id -un)" 2>/dev/null || true
+    for i in $(seq 100); do
+      [ -z "$(SLURM_CONF=$conf squeue -h -t R,CG 2>/dev/null)" ] && break
+      sleep 0.1
+    done
+  fi
   for pf in $(pidfiles); do
     [ -s "$pf" ] || continue
     pid=$(cat "$pf")
