@@ -9,6 +9,9 @@
 #     a time limit (scancel --batch --signal=USR1, what --signal=B:USR1@120 does): it must
 #     requeue itself, rerun as the same job (Restarts=1), resume from its journal (its
 #     execution record: resumed_episodes > 0) and still merge into the identical result;
+#  2b. another task is cancelled outright (scancel) once its journal holds an episode: it ends
+#     CANCELLED, and `submit-sweep.sh --only I` resubmits it (resuming from its journal) with a
+#     new merge job, which writes the identical result; the first merge is cancelled;
 #  3. the MPI mode inside an allocation: `mpiexec -np 2` in an sbatch -n 2 job and, when this
 #     Slurm has the pmix plugin, `srun --mpi=pmix` with 2 tasks: each equals the
 #     single-process result, with execution.mpi_ranks == 2.
@@ -31,7 +34,8 @@ compare=$src/scripts/compare_results.py
 readonly kSweep=(--scenario lane-change --episodes 12 --seed 1)
 readonly kDuration=(--duration 10)
 readonly kShards=4
-readonly kKilled=1  # the array index that is signalled
+readonly kSignalled=1  # the array index sent the time-limit signal
+readonly kCancelled=2  # the array index killed outright (scancel) and resubmitted
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/safelane-test-slurm-$$-XXXX")
 chmod 0755 "$work"  # MUNGE wants every folder above its socket open to all
@@ -101,25 +105,40 @@ else
   echo "MPI part not run: safelane built without SAFELANE_WITH_MPI"
 fi
 
-# The signal, once the killed task's journal holds its header and at least one episode.
-journal=$out/lc-$kKilled.json.partial.jsonl
-while [ ! -f "$journal" ] || [ "$(wc -l < "$journal")" -lt 2 ]; do
-  if [ -f "$out/lc-$kKilled.json" ]; then fail "task $kKilled finished before it could be signalled"; break; fi
-  sleep 0.1
-done
-if [ $failed -eq 0 ]; then
-  echo "journal of task $kKilled: $(($(wc -l < "$journal") - 1)) episode(s); scancel --batch --signal=USR1 ${array}_$kKilled"
+# Polls until task $1's journal holds its header and at least one episode; fails when the task
+# finished before (then it cannot be interrupted mid-run).
+wait_for_journal() {
+  local journal=$out/lc-$1.json.partial.jsonl
+  while [ ! -f "$journal" ] || [ "$(wc -l < "$journal")" -lt 2 ]; do
+    if [ -f "$out/lc-$1.json" ]; then fail "task $1 finished before it could be interrupted"; return 1; fi
+    sleep 0.1
+  done
+  echo "journal of task $1: $(($(wc -l < "$journal") - 1)) episode(s)"
+}
+
+# Every job's records from scontrol (finished jobs stay for MinJobAge = 600 s): one line per
+# job, pending array tasks folded into one line (ArrayTaskId=2-3).
+field() { { grep -o "\b$1=[^ ]*" || true; } | head -n 1 | cut -d= -f2-; }
+is_final() {
+  case $1 in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY | PREEMPTED | BOOT_FAIL | DEADLINE) return 0 ;; esac
+  return 1
+}
+job_state() { scontrol -o show job "$1" 2>/dev/null | field JobState; }
+
+# ---- 2a: the time-limit signal to task kSignalled: it requeues itself and resumes ------------
+if wait_for_journal $kSignalled; then
+  echo "scancel --batch --signal=USR1 ${array}_$kSignalled"
   # scancel in the background, stopped once the task's log shows that the signal arrived: the
   # task requeues itself while scancel's request is still open, scancel then retries for some
   # 20 s ("Job is in transitional state") and, if the requeued task has started again by then,
   # signals the new run too (seen here: Restarts=2).
-  task_log=$out/logs/lc-${array}_$kKilled.out
-  scancel --batch --signal=USR1 "${array}_$kKilled" > "$work/scancel.out" 2>&1 &
+  task_log=$out/logs/lc-${array}_$kSignalled.out
+  scancel --batch --signal=USR1 "${array}_$kSignalled" > "$work/scancel.out" 2>&1 &
   scancel_pid=$!
   until grep -q SIGUSR1 "$task_log" 2>/dev/null; do
     if ! kill -0 "$scancel_pid" 2>/dev/null && ! grep -q SIGUSR1 "$task_log" 2>/dev/null; then
       sleep 2  # scancel has returned; the log line may lag behind by a moment
-      grep -q SIGUSR1 "$task_log" 2>/dev/null || fail "task $kKilled did not get the signal: $(cat "$work/scancel.out")"
+      grep -q SIGUSR1 "$task_log" 2>/dev/null || fail "task $kSignalled did not get the signal: $(cat "$work/scancel.out")"
       break
     fi
     sleep 0.1
@@ -128,48 +147,73 @@ if [ $failed -eq 0 ]; then
   wait "$scancel_pid" 2>/dev/null || true
 fi
 
-# Every job's records from scontrol (finished jobs stay for MinJobAge = 600 s): one line per
-# job, pending array tasks folded into one line (ArrayTaskId=2-3).
-field() { { grep -o "\b$1=[^ ]*" || true; } | head -n 1 | cut -d= -f2-; }
-job_lines() {
-  local j
-  for j in "$array" "$merge" "${mpi_jobs[@]%%:*}"; do scontrol -o show job "$j" 2>/dev/null || true; done
-}
-is_final() {
-  case $1 in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY | PREEMPTED | BOOT_FAIL | DEADLINE) return 0 ;; esac
-  return 1
-}
+# ---- 2b: task kCancelled killed outright, resubmitted with --only, merged by a new merge job --
+array2= merge2=
+if [ $failed -eq 0 ] && wait_for_journal $kCancelled; then
+  echo "scancel ${array}_$kCancelled"
+  scancel "${array}_$kCancelled"
+  until is_final "$(job_state "${array}_$kCancelled")"; do sleep 0.2; done
+  ids=$("$src/scripts/slurm/submit-sweep.sh" "${kSweep[@]}" --shards $kShards --out "$out" --name lc \
+    --time 10:00 --safelane "$safelane" --only $kCancelled -- "${kDuration[@]}")
+  array2=$(awk '$1 == "array" {print $2}' <<< "$ids")
+  merge2=$(awk '$1 == "merge" {print $2}' <<< "$ids")
+  echo "task $kCancelled $(job_state "${array}_$kCancelled"); resubmitted: array $array2 (task $kCancelled)," \
+    "merge $merge2 (afterok:$array2); scancel $merge (its dependency can no longer be satisfied)"
+  scancel "$merge"
+fi
+
+# The jobs and the final state each must reach.
+declare -A expected=()
+expect() { expected[$1]=$2; }
+for ((i = 0; i < kShards; ++i)); do expect "${array}_$i" COMPLETED; done
+if [ -n "$array2" ]; then
+  expect "${array}_$kCancelled" CANCELLED
+  expect "$merge" CANCELLED
+  expect "${array2}_$kCancelled" COMPLETED
+  expect "$merge2" COMPLETED
+else
+  expect "$merge" COMPLETED
+fi
+for m in "${mpi_jobs[@]}"; do expect "${m%%:*}" COMPLETED; done
+order=()
+for ((i = 0; i < kShards; ++i)); do order+=("${array}_$i"); done
+order+=("$merge" ${array2:+"${array2}_$kCancelled" "$merge2"} "${mpi_jobs[@]%%:*}")
+
 while [ $failed -eq 0 ]; do
   all_final=1
-  while read -r line; do
-    [ -n "$line" ] || continue
+  for j in "${order[@]}"; do
+    line=$(scontrol -o show job "$j" 2>/dev/null || true)
     state=$(field JobState <<< "$line")
-    reason=$(field Reason <<< "$line")
-    if [ "$reason" = DependencyNeverSatisfied ]; then fail "job $(field JobId <<< "$line"): $reason"; fi
+    if [ "$(field Reason <<< "$line")" = DependencyNeverSatisfied ] && [ "${expected[$j]}" = COMPLETED ]; then
+      fail "job $j: DependencyNeverSatisfied"
+    fi
     is_final "$state" || all_final=0
-  done <<< "$(job_lines)"
+  done
   [ $all_final -eq 1 ] && break
   sleep 1
 done
 
 echo
 echo "jobs (scontrol show job):"
-printf '  %-8s %-8s %-16s %-10s %-8s %s\n' JOBID ARRAY NAME STATE RESTARTS EXITCODE
-while read -r line; do
-  [ -n "$line" ] || continue
+printf '  %-8s %-8s %-16s %-10s %-8s %-8s %s\n' JOBID ARRAY NAME STATE EXPECTED RESTARTS EXITCODE
+for j in "${order[@]}"; do
+  line=$(scontrol -o show job "$j" 2>/dev/null || true)
   task=$(field ArrayTaskId <<< "$line")
-  printf '  %-8s %-8s %-16s %-10s %-8s %s\n' "$(field JobId <<< "$line")" \
+  state=$(field JobState <<< "$line")
+  printf '  %-8s %-8s %-16s %-10s %-8s %-8s %s\n' "$(field JobId <<< "$line")" \
     "${task:+$(field ArrayJobId <<< "$line")_$task}" "$(field JobName <<< "$line")" \
-    "$(field JobState <<< "$line")" "$(field Restarts <<< "$line")" "$(field ExitCode <<< "$line")"
-  [ "$(field JobState <<< "$line")" = COMPLETED ] || fail "job $(field JobId <<< "$line") is $(field JobState <<< "$line")"
-  if [ "$task" = "$kKilled" ] && [ "$(field ArrayJobId <<< "$line")" = "$array" ]; then
-    [ "$(field Restarts <<< "$line")" = 1 ] || fail "task $kKilled was not requeued once (Restarts=$(field Restarts <<< "$line"))"
-  fi
-done <<< "$(job_lines)"
+    "${state:-?}" "${expected[$j]}" "$(field Restarts <<< "$line")" "$(field ExitCode <<< "$line")"
+  [ "$state" = "${expected[$j]}" ] || fail "job $j is ${state:-unknown}, expected ${expected[$j]}"
+done
+restarts=$(scontrol -o show job "${array}_$kSignalled" 2>/dev/null | field Restarts)
+[ "$restarts" = 1 ] || fail "task $kSignalled was not requeued exactly once (Restarts=$restarts)"
 echo "job completions (jobcomp/filetxt, in order):"
-sed 's/.*JobId=\([0-9]*\) .*Name=\([^ ]*\) JobState=\([^ ]*\) .*/  \1 \2 \3/' "$cdir/log/jobcomp.txt"
-echo "log of task $kKilled:"
-sed 's/^/  /' "$out/logs/lc-${array}_$kKilled.out"
+sed 's/.*JobId=\([0-9]*\) .*Name=\([^ ]*\) JobState=\([^ ]*\) .*ArrayJobId=\([0-9]*\) ArrayTaskId=\([0-9]*\) .*/  \1 \2 \3 (\4_\5)/; s/.*JobId=\([0-9]*\) .*Name=\([^ ]*\) JobState=\([^ ]*\) .*/  \1 \2 \3/' \
+  "$cdir/log/jobcomp.txt"
+for t in "${array}_$kSignalled" ${array2:+"${array}_$kCancelled" "${array2}_$kCancelled"}; do
+  echo "log of task $t:"
+  sed 's/^/  /' "$out/logs/lc-$t.out"
+done
 
 wait "$ref_pid" || fail "the single-process reference failed: $(cat "$work/reference.err")"
 echo
@@ -186,8 +230,9 @@ import json, sys
 shards = json.load(open(sys.argv[1]))["execution"]["shards"]
 print(" ".join("%s:%d+%d" % (s["shard"], s["resumed_episodes"], s["new_episodes"]) for s in shards))' "$out/lc.json")
   echo "shards (resumed+new episodes): $resumed"
-  grep -q "^$kKilled/$kShards:[1-9]" <<< "${resumed// /$'\n'}" ||
-    fail "shard $kKilled/$kShards did not resume from its journal"
+  for k in $kSignalled ${array2:+$kCancelled}; do
+    grep -q "^$k/$kShards:[1-9]" <<< "${resumed// /$'\n'}" || fail "shard $k/$kShards did not resume from its journal"
+  done
 fi
 for m in "${mpi_jobs[@]}"; do
   f=$work/mpi/${m#*:}.json
