@@ -48,9 +48,10 @@ if [ -f "$out.partial.jsonl" ]; then
 fi
 
 pid=
+# shellcheck disable=SC2317  # invoked by the trap
 on_time_limit() {
   echo "$(stamp) shard $i/$n: SIGUSR1 (time limit near): stopping, requeueing job $SLURM_JOB_ID"
-  [ -n "$pid" ] && kill -TERM "$pid" 2>/dev/null && wait "$pid" || true
+  if [ -n "$pid" ] && kill -TERM "$pid" 2>/dev/null; then wait "$pid" || true; fi
   if ! scontrol requeue "$SLURM_JOB_ID"; then
     echo "$(stamp) shard $i/$n: requeue refused; resubmit the task: submit-sweep.sh ... --only $i" >&2
     exit 1

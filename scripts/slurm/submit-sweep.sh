@@ -30,7 +30,7 @@ usage() {
   exit 2
 }
 
-scenario= episodes= seed= shards= out= name=sweep time_limit=02:00:00 cpus=1 partition= only=
+scenario='' episodes='' seed='' shards='' out='' name=sweep time_limit=02:00:00 cpus=1 partition='' only=''
 safelane=$here/../../build/bin/safelane
 extra=()
 while [ $# -gt 0 ]; do

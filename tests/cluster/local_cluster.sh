@@ -36,11 +36,11 @@ log() { echo "local_cluster: $*" >&2; }
 pidfiles() { echo "$dir/run/slurmd.pid $dir/run/slurmctld.pid $dir/munge/munged.pid"; }
 
 stop_daemons() {
-  local pf pid i
+  local pf pid
   # Jobs first, while slurmctld is up: their processes would outlive the daemons.
   if [ -s "$dir/run/slurmctld.pid" ] && kill -0 "$(cat "$dir/run/slurmctld.pid")" 2>/dev/null; then
     SLURM_CONF=$conf scancel --user="$(id -un)" 2>/dev/null || true
-    for i in $(seq 100); do
+    for _ in $(seq 100); do
       [ -z "$(SLURM_CONF=$conf squeue -h -t R,CG 2>/dev/null)" ] && break
       sleep 0.1
     done
@@ -51,8 +51,8 @@ stop_daemons() {
     if kill -0 "$pid" 2>/dev/null; then
       kill -TERM "$pid" 2>/dev/null || true
       # slurmd and slurmctld save their state on SIGTERM; give them 10 s, then SIGKILL.
-      for i in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-      kill -0 "$pid" 2>/dev/null && kill -KILL "$pid" 2>/dev/null || true
+      for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+      if kill -0 "$pid" 2>/dev/null; then kill -KILL "$pid" 2>/dev/null || true; fi
     fi
     rm -f "$pf"
   done

@@ -148,7 +148,7 @@ if wait_for_journal $kSignalled; then
 fi
 
 # ---- 2b: task kCancelled killed outright, resubmitted with --only, merged by a new merge job --
-array2= merge2=
+array2='' merge2=''
 if [ $failed -eq 0 ] && wait_for_journal $kCancelled; then
   echo "scancel ${array}_$kCancelled"
   scancel "${array}_$kCancelled"
