@@ -12,8 +12,9 @@
 # Nothing outside DIR is written: the daemons get their own MUNGE socket and key, state, spool,
 # log and pid files under DIR, and free TCP ports, so a system Slurm or a second cluster of
 # this kind (another build tree) does not interfere. Needs Debian 12's slurm-wlm and munge
-# (Slurm 22.05; scripts/install-deps.sh installs them). Runs as root (CI) or as the user who
-# owns DIR (SlurmUser = SlurmdUser = that user; jobs then run as that user only).
+# (Slurm 22.05; scripts/install-deps.sh installs them). Meant to run as root (as CI does):
+# SlurmUser and SlurmdUser are the user who runs it, and a slurmd that is not root cannot start
+# jobs as their user (not tried).
 #
 # Exit codes: 0 done, 1 a daemon did not start or the node did not become idle (the logs are
 # printed), 2 bad command line, 77 Slurm or MUNGE is not installed.

@@ -18,8 +18,8 @@
 #
 #   tests/cluster/slurm_sweep_test.sh SAFELANE SOURCE_DIR [MPIEXEC]
 #
-# Exit codes: 0 passed, 1 failed, 77 skipped (Slurm or MUNGE not installed, or the daemons did
-# not start; the reason is printed). With CI set (CI=true), where scripts/install-deps.sh has
+# Exit codes: 0 passed, 1 failed, 77 skipped (not root, Slurm or MUNGE not installed, or the
+# daemons did not start; the reason is printed). With CI set (CI=true), where scripts/install-deps.sh has
 # installed both, those are failures instead.
 set -euo pipefail
 
@@ -56,6 +56,10 @@ skip_or_fail() {
   exit 77
 }
 fail() { echo "FAIL: $*"; failed=1; }
+
+# slurmd launches a job's processes as the job's user, which needs root; the cluster is tested
+# as root only (CI's and the developers' machines).
+[ "$(id -u)" -eq 0 ] || skip_or_fail "needs root: the local cluster's slurmd runs as root"
 
 t_start=$SECONDS
 # The single-process reference runs beside the cluster's jobs (it is the slowest single piece).
