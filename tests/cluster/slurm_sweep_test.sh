@@ -225,7 +225,7 @@ compare_to_reference() {  # $1 label, $2 file
   local c
   if [ ! -f "$2" ]; then fail "$1: $2 was not written"; return; fi
   c=$(/usr/bin/python3 "$compare" "$work/reference.json" "$2" 2>&1) || fail "$1 differs from the single-process result"
-  echo "$1 vs single process: $c"
+  echo "$1 vs single process: $(head -n 20 <<< "$c")"  # the first differences only
 }
 compare_to_reference "merged array" "$out/lc.json"
 if [ -f "$out/lc.json" ]; then
