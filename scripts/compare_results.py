@@ -53,7 +53,7 @@ IGNORED_JSON_KEYS = [
     "peak_rss_kib*",               # closed-loop execution: memory high-water mark of the processes
     # How a Monte-Carlo sweep was executed: worker processes, MPI ranks, shard, episodes resumed
     # from a journal or run anew, the merged shards' records (NonDeterministicResultKeys in
-    # src/sim/sweep.cpp): a sharded, resumed or MPI run has the same results as one process.
+    # src/experiment/sweep.cpp): a sharded, resumed or MPI run has the same results as one process.
     "execution",
 ]
 
