@@ -146,29 +146,81 @@ bool PlanEpisodes(const MonteCarloOptions& o, const PreparedSweep& p, MpiSession
   return !failed;
 }
 
-// Runs the episodes of `todo`: under MPI rank r runs todo[r], todo[r + K], ... in its own
-// process and rank 0 also receives the others' records; else in `o.jobs` worker processes.
-// Returns the number of worker processes (1 under MPI).
+// Under MPI, episodes are dealt on demand: rank 0 gives every other rank kMpiEpisodesAhead
+// episodes, and one more for each record it gets back, so that a rank has its next episode
+// while rank 0 answers (rank 0 runs episodes too, and answers between them); rank 0 runs the
+// rest itself. Episodes of different lengths (1-5 s here) then keep every rank busy to the end,
+// where a fixed round-robin share left ranks idle behind the one with the long episodes.
+constexpr int kMpiEpisodesAhead = 2;
+
+void DealEpisodesAsRankZero(const std::vector<int>& todo, const MpiSession& mpi,
+                            const std::function<std::string(int)>& run_episode,
+                            const std::function<void(nlohmann::json)>& on_record) {
+  std::size_t next = 0;
+  std::vector<int> outstanding(static_cast<std::size_t>(mpi.size()), 0);
+  int active = 0;
+  for (int ahead = 0; ahead < kMpiEpisodesAhead; ++ahead)
+    for (int r = 1; r < mpi.size(); ++r)
+      if (next < todo.size()) {
+        mpi.SendWork(r, todo[next++]);
+        ++outstanding[static_cast<std::size_t>(r)];
+      }
+  for (int r = 1; r < mpi.size(); ++r) {
+    if (outstanding[static_cast<std::size_t>(r)] == 0)
+      mpi.SendWork(r, MpiSession::kNoMoreWork);
+    else
+      ++active;
+  }
+  // A record from rank r: kept, and r gets the next episode or, with none left and none of its
+  // own outstanding, the end.
+  const auto on_text = [&](const std::string& text, int r) {
+    on_record(nlohmann::json::parse(text));
+    int& left = outstanding[static_cast<std::size_t>(r)];
+    --left;
+    if (next < todo.size()) {
+      mpi.SendWork(r, todo[next++]);
+      ++left;
+    } else if (left == 0) {
+      mpi.SendWork(r, MpiSession::kNoMoreWork);
+      --active;
+    }
+  };
+  std::string text;
+  int from = 0;
+  while (next < todo.size() || active > 0) {
+    while (mpi.TryReceiveRecord(text, from)) on_text(text, from);
+    if (next < todo.size()) {
+      on_record(nlohmann::json::parse(run_episode(todo[next++])));
+    } else if (active > 0) {
+      mpi.WaitRecord(text, from);
+      on_text(text, from);
+    }
+  }
+}
+
+void RunDealtEpisodes(const MpiSession& mpi, const std::function<std::string(int)>& run_episode) {
+  std::vector<int> queue;
+  for (;;) {
+    if (queue.empty()) queue.push_back(mpi.WaitWork());
+    if (queue.front() == MpiSession::kNoMoreWork) return;
+    const int episode = queue.front();
+    queue.erase(queue.begin());
+    mpi.SendRecord(run_episode(episode));
+    for (int more; mpi.TryReceiveWork(more);) queue.push_back(more);
+  }
+}
+
+// Runs the episodes of `todo`, under MPI dealt to the ranks on demand (rank 0 collects the
+// records), else in `o.jobs` worker processes. Returns the number of worker processes (1 under
+// MPI).
 int RunEpisodes(const MonteCarloOptions& o, const std::vector<int>& todo, MpiSession& mpi,
                 const std::function<std::string(int)>& run_episode,
                 const std::function<void(nlohmann::json)>& on_record) {
   if (mpi.size() > 1) {
-    int ranks_done = 0;
-    const auto on_text = [&](const std::string& text) { on_record(nlohmann::json::parse(text)); };
-    for (std::size_t k = static_cast<std::size_t>(mpi.rank()); k < todo.size(); k += static_cast<std::size_t>(mpi.size())) {
-      std::string line = run_episode(todo[k]);
-      if (mpi.rank() == 0) {
-        on_text(line);
-        mpi.Receive(false, ranks_done, on_text);
-      } else {
-        mpi.Send(line, false);
-      }
-    }
-    if (mpi.rank() != 0) {
-      mpi.Send("", true);
-      return 1;
-    }
-    mpi.Receive(true, ranks_done, on_text);
+    if (mpi.rank() == 0)
+      DealEpisodesAsRankZero(todo, mpi, run_episode, on_record);
+    else
+      RunDealtEpisodes(mpi, run_episode);
     return 1;
   }
   if (todo.empty()) return 1;

@@ -27,7 +27,9 @@ int LauncherWorldSize() {
 }
 
 #ifdef SAFELANE_WITH_MPI
-constexpr int kTagRecord = 1, kTagDone = 2;
+constexpr int kTagRecord = 1, kTagWork = 3;
+
+void PollPause() { std::this_thread::sleep_for(std::chrono::milliseconds(1)); }
 #endif
 
 }  // namespace
@@ -68,42 +70,53 @@ void MpiSession::Broadcast(std::vector<int>& todo, bool& failed) {
   if (n > 0) SAFELANE_MPI(Bcast)(todo.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
 }
 
-void MpiSession::Send(const std::string& text, bool done) const {
-  SAFELANE_MPI(Send)(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, done ? kTagDone : kTagRecord,
-                     MPI_COMM_WORLD);
+void MpiSession::SendWork(int rank, int index) const {
+  SAFELANE_MPI(Send)(&index, 1, MPI_INT, rank, kTagWork, MPI_COMM_WORLD);
 }
 
-void MpiSession::Receive(bool block, int& ranks_done, const std::function<void(const std::string&)>& on_record) const {
-  while (ranks_done < size_ - 1) {
-    MPI_Status st;
-    int flag = 0;
-    SAFELANE_MPI(Iprobe)(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
-    if (!flag && !block) return;
-    if (!flag) {
-      // Waiting for the other ranks: MPI_Probe would poll in a loop on a core (Open MPI's
-      // progress engine spins), taking it from a rank that still runs episodes on a machine
-      // with no core to spare. A millisecond's sleep between polls costs nothing against
-      // episodes of seconds.
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      continue;
-    }
-    int n = 0;
-    SAFELANE_MPI(Get_count)(&st, MPI_CHAR, &n);
-    std::string buf(static_cast<std::size_t>(n), '\0');
-    SAFELANE_MPI(Recv)(buf.data(), n, MPI_CHAR, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-    if (st.MPI_TAG == kTagDone)
-      ++ranks_done;
-    else
-      on_record(buf);
-  }
+bool MpiSession::TryReceiveWork(int& index) const {
+  int flag = 0;
+  SAFELANE_MPI(Iprobe)(0, kTagWork, MPI_COMM_WORLD, &flag, MPI_STATUS_IGNORE);
+  if (!flag) return false;
+  SAFELANE_MPI(Recv)(&index, 1, MPI_INT, 0, kTagWork, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  return true;
+}
+
+int MpiSession::WaitWork() const {
+  int index = kNoMoreWork;
+  while (!TryReceiveWork(index)) PollPause();
+  return index;
+}
+
+void MpiSession::SendRecord(const std::string& text) const {
+  SAFELANE_MPI(Send)(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, kTagRecord, MPI_COMM_WORLD);
+}
+
+bool MpiSession::TryReceiveRecord(std::string& text, int& from) const {
+  MPI_Status st;
+  int flag = 0;
+  SAFELANE_MPI(Iprobe)(MPI_ANY_SOURCE, kTagRecord, MPI_COMM_WORLD, &flag, &st);
+  if (!flag) return false;
+  int n = 0;
+  SAFELANE_MPI(Get_count)(&st, MPI_CHAR, &n);
+  text.assign(static_cast<std::size_t>(n), '\0');
+  SAFELANE_MPI(Recv)(text.data(), n, MPI_CHAR, st.MPI_SOURCE, kTagRecord, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  from = st.MPI_SOURCE;
+  return true;
+}
+
+void MpiSession::WaitRecord(std::string& text, int& from) const {
+  while (!TryReceiveRecord(text, from)) PollPause();
 }
 #else
 // Without MPI the session has one rank and these are never called (size() == 1).
 void MpiSession::Broadcast(std::vector<int>&, bool&) { throw std::logic_error("MpiSession::Broadcast without MPI"); }
-void MpiSession::Send(const std::string&, bool) const { throw std::logic_error("MpiSession::Send without MPI"); }
-void MpiSession::Receive(bool, int&, const std::function<void(const std::string&)>&) const {
-  throw std::logic_error("MpiSession::Receive without MPI");
-}
+void MpiSession::SendWork(int, int) const { throw std::logic_error("MpiSession without MPI"); }
+bool MpiSession::TryReceiveWork(int&) const { throw std::logic_error("MpiSession without MPI"); }
+int MpiSession::WaitWork() const { throw std::logic_error("MpiSession without MPI"); }
+void MpiSession::SendRecord(const std::string&) const { throw std::logic_error("MpiSession without MPI"); }
+bool MpiSession::TryReceiveRecord(std::string&, int&) const { throw std::logic_error("MpiSession without MPI"); }
+void MpiSession::WaitRecord(std::string&, int&) const { throw std::logic_error("MpiSession without MPI"); }
 #endif
 
 }  // namespace safelane

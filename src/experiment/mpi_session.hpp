@@ -20,10 +20,23 @@ class MpiSession {
 
   /// Rank 0's list (or `failed`: rank 0 failed before the start) to every rank.
   void Broadcast(std::vector<int>& todo, bool& failed);
-  /// A record's text to rank 0, or (done) that this rank has sent all of its records.
-  void Send(const std::string& text, bool done) const;
-  /// Rank 0: receives records until every other rank said it is done (block) or none is waiting.
-  void Receive(bool block, int& ranks_done, const std::function<void(const std::string&)>& on_record) const;
+  // Dealing episodes on demand (the Monte-Carlo's MPI mode): rank 0 sends episode indices to
+  // the other ranks, they send their records back. Waiting polls with a millisecond's sleep:
+  // a blocking MPI call would spin a core in Open MPI's progress engine, taking it from a rank
+  // that runs episodes on a machine with no core to spare.
+  /// Rank 0: episode `index` (or kNoMoreWork) to `rank`.
+  void SendWork(int rank, int index) const;
+  /// Another rank: the next index rank 0 sent, if one has arrived (no wait).
+  bool TryReceiveWork(int& index) const;
+  /// Another rank: waits for the next index.
+  int WaitWork() const;
+  /// Another rank: a finished episode's record to rank 0.
+  void SendRecord(const std::string& text) const;
+  /// Rank 0: a record from any rank, if one has arrived (no wait); `from` is its rank.
+  bool TryReceiveRecord(std::string& text, int& from) const;
+  /// Rank 0: waits for the next record.
+  void WaitRecord(std::string& text, int& from) const;
+  static constexpr int kNoMoreWork = -1;
 
  private:
   bool active_ = false;

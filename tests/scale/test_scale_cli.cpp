@@ -324,6 +324,22 @@ TEST_CASE("2 MPI ranks give the single-process result", "[integration][scale]") 
   REQUIRE(Run(mpirun + Sweep(kEpisodes, part, "--resume"), dir / "err") == 0);
   CheckSameResult(ref, part);
 }
+
+TEST_CASE("3 MPI ranks dealt more episodes than they hold ahead give the single-process result", "[integration][scale]") {
+  // 9 episodes: each of ranks 1 and 2 holds 2 ahead, so at least 5 are dealt as records come
+  // back or run by rank 0: a lost, doubled or misfiled record changes the result.
+  TempDir dir("safelane-test-scale-mpi-dealt");
+  constexpr int kMany = 9;
+  const std::string ref = dir / "ref.json", out = dir / "mpi.json";
+  REQUIRE(Run(Sweep(kMany, ref, "--jobs 1")) == 0);
+  const std::string mpirun = std::string(SAFELANE_MPIEXEC) + " --oversubscribe --allow-run-as-root -np 3 ";
+  REQUIRE(Run(mpirun + Sweep(kMany, out), dir / "err") == 0);
+  INFO(Slurp(dir / "err"));
+  const json j = ReadJson(out);
+  CHECK(j["execution"]["mpi_ranks"] == 3);
+  CHECK(j["execution"]["new_episodes"] == kMany);
+  CheckSameResult(ref, out);  // the episode records included
+}
 #endif
 
 // ---- safelane report ---------------------------------------------------------------------------
