@@ -35,7 +35,7 @@ int main() {
                 r.simulated_s / std::max(r.traffic_wall_s, 1e-9));
     WriteEpisodeCsv("traffic_" + name + ".csv", r);
     WriteFileAtomically("traffic_" + name + ".json",
-                        [&](std::ostream& os) { os << EpisodeSummaryJson(scenario, r).dump(2) << '\n'; });
+                        [&](std::ostream& os) { os << EpisodeSummaryText(scenario, r) << '\n'; });
     if (r.ego_collided || !r.completed) return 1;
   }
   // The traffic model alone: 5 lanes x 1 km at 30 veh/km/lane (150 vehicles), 60 s.

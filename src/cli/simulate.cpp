@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include "experiment/metrics_json.hpp"
+#include "traffic/scenario_json.hpp"
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"

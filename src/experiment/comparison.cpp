@@ -1,3 +1,5 @@
+#include "experiment/metrics_json.hpp"
+#include "sim/episode_json.hpp"
 #include "safelane/experiment/comparison.hpp"
 
 #include <algorithm>

@@ -2,6 +2,8 @@
 // checked (PrepareSweep), the episodes planned (journal, resume, shard), run in worker processes
 // or on MPI ranks and journalled as they arrive, then the shard's partial result or the
 // aggregated sweep written.
+#include "experiment/metrics_json.hpp"
+#include "traffic/scenario_json.hpp"
 #include "safelane/experiment/monte_carlo.hpp"
 
 #include <sys/resource.h>

@@ -1,4 +1,4 @@
-#include "safelane/sim/episode.hpp"
+#include "sim/episode_json.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -7,6 +7,7 @@
 
 #include "safelane/core/io.hpp"
 #include "core/provenance_json.hpp"
+#include "traffic/scenario_json.hpp"
 #include "safelane/prediction/nn.hpp"
 
 namespace safelane {
@@ -164,6 +165,14 @@ nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult&
                       {"plant_wall_s", r.plant_wall_s}, {"controller_wall_s", r.controller_wall_s},
                       {"real_time_factor", r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0}}},
           {"provenance", ToJson(CurrentProvenance(nn::simd::InferenceKernelDescription()))}};
+}
+
+}  // namespace safelane
+
+namespace safelane {
+
+std::string EpisodeSummaryText(const Scenario& scenario, const EpisodeResult& result) {
+  return EpisodeSummaryJson(scenario, result).dump(2);
 }
 
 }  // namespace safelane

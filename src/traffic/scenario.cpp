@@ -1,4 +1,4 @@
-#include "safelane/traffic/scenario.hpp"
+#include "traffic/scenario_json.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -494,5 +494,11 @@ TrafficWorld MakeTrafficWorld(const Scenario& s) {
   world.SetEgo(s.EgoInitialState(), 0.0, s.EgoVehicle().geometry);
   return world;
 }
+
+}  // namespace safelane
+
+namespace safelane {
+
+std::string ScenarioToJsonText(const Scenario& s) { return ScenarioToJson(s).dump(2); }
 
 }  // namespace safelane

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "experiment/metrics_json.hpp"
 #include "safelane/experiment/comparison.hpp"
 
 using namespace safelane;

@@ -15,7 +15,7 @@ foreach(spec ngsim_official:prediction ngsim_subset:prediction scenario:traffic 
   list(GET parts 1 module)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE safelane::${module} nlohmann_json::nlohmann_json)
-  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   safelane_executable_flags(fuzz_${name})
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   list(APPEND SAFELANE_FUZZ_TARGETS fuzz_${name})

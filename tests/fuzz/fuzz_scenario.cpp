@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "traffic/scenario_json.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/traffic/scenario.hpp"
 

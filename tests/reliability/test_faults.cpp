@@ -11,6 +11,8 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "sim/episode_json.hpp"
+#include "experiment/metrics_json.hpp"
 #include "reliability/cli_runner.hpp"
 #include "safelane/control/mpc.hpp"
 #include "safelane/prediction/predictors.hpp"

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "traffic/scenario_json.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/traffic/scenario.hpp"
 

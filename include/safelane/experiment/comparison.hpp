@@ -8,7 +8,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
 
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
@@ -159,7 +158,6 @@ std::string VariantPredictorName(const std::string& variant, const std::string& 
 /// Runs one episode of `scenario` with the variant's MPC.
 VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options = {});
 
-nlohmann::json MetricsJson(const EpisodeMetrics& m);
 /// forecasts.csv: one row per control step, vehicle and horizon point:
 /// t_s (when the forecast was made), id, t_forecast_s, x_m, y_m, heading_rad, speed_mps.
 void WriteForecastsCsv(const std::string& path, const std::vector<MpcStepLog>& log);

@@ -11,7 +11,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
 
 #include "safelane/sim/controller.hpp"
 #include "safelane/sim/ego_plant.hpp"
@@ -91,7 +90,8 @@ EpisodeResult RunEpisode(const Scenario& scenario, EgoController& controller, co
 
 /// t_s,id,kind,lane,x_m,y_m,heading_rad,speed_mps,accel_mps2,steering_rad (17 significant digits).
 void WriteEpisodeCsv(const std::string& path, const EpisodeResult& result);
-/// Summary with scenario, controller, status, collisions, events, timings and provenance.
-nlohmann::json EpisodeSummaryJson(const Scenario& scenario, const EpisodeResult& result);
+/// Summary with scenario, controller, status, collisions, events, timings and provenance, as
+/// indented JSON text (the JSON itself: src/sim/episode_json.hpp).
+std::string EpisodeSummaryText(const Scenario& scenario, const EpisodeResult& result);
 
 }  // namespace safelane

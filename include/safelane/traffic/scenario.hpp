@@ -11,7 +11,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
 
 #include "safelane/core/highway.hpp"
 #include "safelane/core/state.hpp"
@@ -74,8 +73,8 @@ struct Scenario {
   VehicleParameters EgoVehicle() const;
 };
 
-/// Parses and validates a scenario; `source` names it in errors.
-Scenario ParseScenario(const nlohmann::json& j, const std::string& source);
+/// Parses and validates a scenario file's text; `source` names it in errors (the JSON readers
+/// and writers themselves: src/traffic/scenario_json.hpp).
 Scenario ParseScenarioText(const std::string& text, const std::string& source);
 /// Reads a file; a missing file or bad JSON is an InputError naming the file (and the line).
 Scenario LoadScenario(const std::string& path);
@@ -91,13 +90,9 @@ Scenario ResolveScenario(const std::string& name_or_path);
 /// Draws that would make vehicles overlap are redrawn (derived seeds, at most 100 attempts).
 Scenario SampleScenario(const Scenario& base, std::uint64_t seed);
 
-nlohmann::json ScenarioToJson(const Scenario& s);
+/// The scenario as its file's JSON text (indented), so that ParseScenarioText gives it back.
+std::string ScenarioToJsonText(const Scenario& s);
 
-/// What SampleScenario drew for a family member, for the per-episode records of a Monte-Carlo
-/// sweep: `{"member", "ego_speed_mps", "agents": {"<id>": {"dx_m", "speed_mps",
-/// "desired_speed_mps", "time_headway_s", "min_gap_m", "max_accel_mps2",
-/// "comfortable_decel_mps2"}}, "events": {"<index>": {"kind", "agent", "time_s"[, "decel_mps2"]}}}`.
-nlohmann::json SampledParametersJson(const Scenario& s);
 
 /// The traffic of a scenario at t = 0 (the ego is placed too).
 TrafficWorld MakeTrafficWorld(const Scenario& s);
