@@ -200,11 +200,14 @@ void DealEpisodesAsRankZero(const std::vector<int>& todo, const MpiSession& mpi,
   }
 }
 
-void RunDealtEpisodes(const MpiSession& mpi, const std::function<std::string(int)>& run_episode) {
+void RunDealtEpisodes(MpiSession& mpi, const std::function<std::string(int)>& run_episode) {
   std::vector<int> queue;
   for (;;) {
     if (queue.empty()) queue.push_back(mpi.WaitWork());
-    if (queue.front() == MpiSession::kNoMoreWork) return;
+    if (queue.front() == MpiSession::kNoMoreWork) {
+      mpi.FinishSends();  // complete already: rank 0 ends a rank only once it has all its records
+      return;
+    }
     const int episode = queue.front();
     queue.erase(queue.begin());
     mpi.SendRecord(run_episode(episode));

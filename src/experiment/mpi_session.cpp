@@ -34,6 +34,15 @@ void PollPause() { std::this_thread::sleep_for(std::chrono::milliseconds(1)); }
 
 }  // namespace
 
+#ifdef SAFELANE_WITH_MPI
+struct MpiSession::PendingSend {
+  std::string text;
+  MPI_Request request = MPI_REQUEST_NULL;
+};
+#else
+struct MpiSession::PendingSend {};
+#endif
+
 MpiSession::MpiSession() {
 #ifdef SAFELANE_WITH_MPI
   if (LauncherWorldSize() > 1) {
@@ -88,8 +97,21 @@ int MpiSession::WaitWork() const {
   return index;
 }
 
-void MpiSession::SendRecord(const std::string& text) const {
-  SAFELANE_MPI(Send)(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, kTagRecord, MPI_COMM_WORLD);
+void MpiSession::FinishSends() {
+  if (!pending_ || pending_->request == MPI_REQUEST_NULL) return;
+  for (int done = 0;;) {
+    SAFELANE_MPI(Test)(&pending_->request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    PollPause();
+  }
+}
+
+void MpiSession::SendRecord(const std::string& text) {
+  FinishSends();
+  if (!pending_) pending_ = std::make_unique<PendingSend>();
+  pending_->text = text;
+  SAFELANE_MPI(Isend)(pending_->text.data(), static_cast<int>(pending_->text.size()), MPI_CHAR, 0, kTagRecord,
+                      MPI_COMM_WORLD, &pending_->request);
 }
 
 bool MpiSession::TryReceiveRecord(std::string& text, int& from) const {
@@ -114,7 +136,8 @@ void MpiSession::Broadcast(std::vector<int>&, bool&) { throw std::logic_error("M
 void MpiSession::SendWork(int, int) const { throw std::logic_error("MpiSession without MPI"); }
 bool MpiSession::TryReceiveWork(int&) const { throw std::logic_error("MpiSession without MPI"); }
 int MpiSession::WaitWork() const { throw std::logic_error("MpiSession without MPI"); }
-void MpiSession::SendRecord(const std::string&) const { throw std::logic_error("MpiSession without MPI"); }
+void MpiSession::SendRecord(const std::string&) { throw std::logic_error("MpiSession without MPI"); }
+void MpiSession::FinishSends() {}
 bool MpiSession::TryReceiveRecord(std::string&, int&) const { throw std::logic_error("MpiSession without MPI"); }
 void MpiSession::WaitRecord(std::string&, int&) const { throw std::logic_error("MpiSession without MPI"); }
 #endif

@@ -4,6 +4,7 @@
 // touches MPI. Without SAFELANE_WITH_MPI a launch with several processes is refused (every
 // process would run the whole sweep).
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -30,8 +31,13 @@ class MpiSession {
   bool TryReceiveWork(int& index) const;
   /// Another rank: waits for the next index.
   int WaitWork() const;
-  /// Another rank: a finished episode's record to rank 0.
-  void SendRecord(const std::string& text) const;
+  /// Another rank: a finished episode's record to rank 0, sent while this rank runs its next
+  /// episode (a blocking send of a record beyond the eager limit would spin in the progress
+  /// engine until rank 0, busy with an episode of its own, receives it). The previous record's
+  /// send is completed first.
+  void SendRecord(const std::string& text);
+  /// Another rank: completes the last record's send (before the rank leaves the sweep).
+  void FinishSends();
   /// Rank 0: a record from any rank, if one has arrived (no wait); `from` is its rank.
   bool TryReceiveRecord(std::string& text, int& from) const;
   /// Rank 0: waits for the next record.
@@ -39,6 +45,8 @@ class MpiSession {
   static constexpr int kNoMoreWork = -1;
 
  private:
+  struct PendingSend;  ///< the record being sent (MPI request and buffer)
+  std::unique_ptr<PendingSend> pending_;
   bool active_ = false;
   bool failure_shared_ = false;
   int rank_ = 0, size_ = 1;
