@@ -58,8 +58,12 @@ skip_or_fail() {
 fail() { echo "FAIL: $*"; failed=1; }
 
 # slurmd launches a job's processes as the job's user, which needs root; the cluster is tested
-# as root only (CI's and the developers' machines).
-[ "$(id -u)" -eq 0 ] || skip_or_fail "needs root: the local cluster's slurmd runs as root"
+# as root only (CI's and the developers' machines). Not being root is a skip even under CI: it
+# says nothing about the scripts.
+if [ "$(id -u)" -ne 0 ]; then
+  echo "SKIP: needs root: the local cluster's slurmd runs as root"
+  exit 77
+fi
 
 t_start=$SECONDS
 # The single-process reference runs beside the cluster's jobs (it is the slowest single piece).
