@@ -32,7 +32,7 @@
 #include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"
-#include "analysis/report.hpp"
+#include "analysis/lane_change_report.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"

@@ -1,4 +1,4 @@
-#include "analysis/report.hpp"
+#include "analysis/lane_change_report.hpp"
 
 #include <algorithm>
 #include <cmath>

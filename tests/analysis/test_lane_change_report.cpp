@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "analysis/report.hpp"
+#include "analysis/lane_change_report.hpp"
 #include "safelane/core/error.hpp"
 
 using namespace safelane;
