@@ -126,11 +126,9 @@ int RunNmpcBenchmark(const NmpcBenchOptions& o) {
     for (MpcSettings* settings : {&sc.settings, &sc.closed_loop_settings}) {
       IpoptSettings& ip = settings->ipopt;
       if (!o.ipopt_overrides.empty()) {
-        ConfigFile overrides;
-        overrides.path = o.config->path;
         nlohmann::json root = nlohmann::json::object();
         root["ipopt"] = o.ipopt_overrides;
-        overrides.sections = std::make_shared<const ConfigSections>(ConfigSections{root});
+        const ConfigFile overrides = ConfigFileOf(o.config->path, root);
         LoadConfigSection(overrides, "ipopt", ip);  // only the keys the file gives
       }
       if (o.warm_start != "default") ip.warm_start_multipliers = o.warm_start == "primal-dual";

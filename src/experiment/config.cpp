@@ -290,6 +290,13 @@ const json& ConfigRoot(const ConfigFile& file) {
   return file.sections ? file.sections->root : kEmpty;
 }
 
+ConfigFile ConfigFileOf(const std::string& path, json root) {
+  ConfigFile f;
+  f.path = path;
+  f.sections = std::make_shared<const ConfigSections>(ConfigSections{std::move(root)});
+  return f;
+}
+
 bool ConfigFile::Has(const std::string& section) const { return ConfigRoot(*this).contains(section); }
 
 std::vector<std::string> ConfigFile::SectionNames() const {

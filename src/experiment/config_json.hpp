@@ -15,6 +15,9 @@ struct ConfigSections {
 
 /// The sections of a parsed file (an empty object for a default-constructed ConfigFile).
 const nlohmann::json& ConfigRoot(const ConfigFile& file);
+/// A ConfigFile of the sections `root` (not checked: LoadConfigSection checks what it reads);
+/// `path` names it in errors.
+ConfigFile ConfigFileOf(const std::string& path, nlohmann::json root);
 
 /// JSON of each parameter struct (every field, in declaration order).
 nlohmann::json ConfigToJson(const VehicleParameters& p);

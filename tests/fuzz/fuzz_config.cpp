@@ -15,7 +15,7 @@ template <typename T>
 void RoundTrip(const safelane::ConfigFile& f, const std::string& section, T value) {
   if (!safelane::LoadConfigSection(f, section, value)) return;
   const nlohmann::json j = safelane::ConfigToJson(value);
-  const safelane::ConfigFile back{"roundtrip", {{section, j}}};
+  const safelane::ConfigFile back = safelane::ConfigFileOf("roundtrip", {{section, j}});
   T again = value;
   safelane::LoadConfigSection(back, section, again);  // throws (and so crashes the harness) if its own output is refused
   if (safelane::ConfigToJson(again) != j) std::abort();
