@@ -66,7 +66,7 @@ MpcSettings ClosedLoopMpcSettings() {
   // and multipliers alone put the start above tol, so even an unchanged situation cost one
   // Ipopt iteration; with 1e-9 such steps end at iteration 0 (docs/closed-loop.md, "Speed"). They were held back while the MPC could swerve past a stopped truck on its own
   // (emergency-braking episode 181 of LSTM-MPC collided half beside it); confined to its lanes
-  // (MpcControllerOptions::confine_to_lanes) it cannot.
+  // (LaneChangeDecisionOptions::confine_to_lanes) it cannot.
   s.ipopt.warm_start_bound_push = 1e-9;
   s.ipopt.warm_start_bound_frac = 1e-9;
   s.ipopt.warm_start_mult_bound_push = 1e-9;
