@@ -151,8 +151,8 @@ bool PlanEpisodes(const MonteCarloOptions& o, const PreparedSweep& p, MpiSession
 // Under MPI, episodes are dealt on demand: rank 0 gives every other rank kMpiEpisodesAhead
 // episodes, and one more for each record it gets back, so that a rank has its next episode
 // while rank 0 answers (rank 0 runs episodes too, and answers between them); rank 0 runs the
-// rest itself. Episodes of different lengths (1-5 s here) then keep every rank busy to the end,
-// where a fixed round-robin share left ranks idle behind the one with the long episodes.
+// rest itself. Episodes of different lengths then keep every rank busy to the end, where a
+// fixed round-robin share left ranks idle behind the one with the long episodes (docs/scaling.md).
 constexpr int kMpiEpisodesAhead = 2;
 
 void DealEpisodesAsRankZero(const std::vector<int>& todo, const MpiSession& mpi,

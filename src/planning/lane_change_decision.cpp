@@ -202,7 +202,7 @@ LateralBounds LaneChangeDecision::Bounds(const DecisionInput& in, double road_mi
   // the next one on the MPC's own initiative. "Already in" counts the body from where it is to
   // where it can stop its lateral motion: a change aborted while the car moves toward the
   // target lane at 1 m/s otherwise confined it to the source lane, whose bound it could no
-  // longer keep (an infeasible solve and a fallback step in 9 of 200 lane-change episodes).
+  // longer keep (an infeasible solve and a fallback step: docs/closed-loop.md).
   const double ego_width_m = in.ego_geometry.width_m;
   const double y_stop = LateralStopY(in.ego);
   const double y_lo = std::min(in.ego.y_m, y_stop), y_hi = std::max(in.ego.y_m, y_stop);

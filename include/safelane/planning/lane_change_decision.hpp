@@ -49,7 +49,7 @@ struct LaneChangeDecisionOptions {
   /// to the vehicles ahead in the corridor's lanes allows now, instead of the desired speed
   /// whatever the gap. With the desired speed the cost pushes every plan of a following car
   /// against its keep-behind constraint at the horizon's end (touching it at scattered stages
-  /// where a network's forecast wiggles, which cost NIO-MPC 5-10 Ipopt iterations a step);
+  /// where a network's forecast wiggles, which costs Ipopt iterations at every step);
   /// with it the plan rests at the safe distance and the constraint stays the safety net
   /// (docs/closed-loop.md, "One controller, four predictors"). false: the desired speed.
   bool follow_leader = true;
