@@ -2,6 +2,9 @@
 find_package(PkgConfig REQUIRED)
 # Ipopt ships no CMake config; its pkg-config flags carry -DHAVE_CSTDDEF, which IpSmartPtr.hpp needs.
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt>=3.11)
+# SHA-256 of model files (core/checksum.hpp): OpenSSL's libcrypto (libssl-dev, which Debian 12's
+# libsundials-dev already pulls in through PETSc).
+pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET GLOBAL libcrypto>=3.0)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED CONFIG COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
 # Debian ships two NLopt configs; only the nlopt_cxx one has the C++ API (and all algorithms).

@@ -7,6 +7,7 @@ packages=(
   g++ cmake make pkg-config git                      # toolchain
   coinor-libipopt-dev libeigen3-dev libsundials-dev libnlopt-cxx-dev   # numerical core
   nlohmann-json3-dev libcli11-dev                    # JSON, command line
+  libssl-dev                                         # SHA-256 of model files (libcrypto)
   catch2 libbenchmark-dev                            # tests, benchmarks
   python3-matplotlib                                 # figures (/usr/bin/python3)
   python3-scipy python3-statsmodels python3-pytest   # safelane report's statistics and their tests

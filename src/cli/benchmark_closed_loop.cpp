@@ -73,7 +73,7 @@ void PrintSweepTables(const nlohmann::json& out, const std::vector<std::string>&
 // The flag behind each field of MonteCarloOptions, for the library's messages.
 InvalidParameter AsFlag(const InvalidParameter& e) {
   static const std::map<std::string, std::string> flags = {
-      {"scenario", "--scenario"}, {"episodes", "--episodes"}, {"seed", "--seed"},       {"variants", "--variant"},
+      {"scenario", "--scenario"}, {"episodes", "--episodes"}, {"seed", "--seed"},       {"variants", "--variant"}, {"variant", "--variant"},
       {"jobs", "--jobs"},         {"shard", "--shard"},       {"resume", "--resume"},   {"duration_s", "--duration"},
       {"max_new_episodes", "--max-new-episodes"}};
   const auto it = flags.find(e.field());
@@ -86,7 +86,11 @@ InvalidParameter AsFlag(const InvalidParameter& e) {
 
 int RunBenchmark(ClosedLoopBenchOptions& o) {
   if (o.config) o.config->Check();
-  if (o.variant != "all") o.sweep.variants = {o.variant};
+  try {
+    o.sweep.variants = SplitVariantList(o.variant);  // parsed, and model files read, by RunMonteCarlo
+  } catch (const InvalidParameter& e) {
+    throw AsFlag(e);
+  }
   const bool tty = !o.quiet && isatty(STDERR_FILENO);
   const auto progress = [tty](const MonteCarloProgress& g) {
     if (!tty) return;
@@ -146,9 +150,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--models", opts->sweep.comparison.models, "Networks for lstm/nio: sim or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
-  sub->add_option("--variant", opts->variant, "lstm, nio, cv, oracle, or all")
-      ->check(CLI::IsMember(VariantChoices(true)))
-      ->capture_default_str();
+  sub->add_option("--variant", opts->variant, VariantOptionHelp())->capture_default_str();
   AddVerbosityFlags(sub, opts->quiet);
   sub->add_option("--duration", opts->sweep.duration_s, "Episode duration [s] instead of the scenario's (0 = the scenario's)")
       ->capture_default_str();
@@ -161,6 +163,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->footer("Examples:\n"
               "  safelane benchmark closed-loop --scenario emergency-braking --episodes 200 --seed 1 --jobs 2 --json mc.json\n"
               "  safelane benchmark closed-loop ... --json mc.json --resume          # after an interruption\n"
+              "  safelane benchmark closed-loop --variant cv,lstm,mine=out/my-lstm.json --episodes 20 --json mc.json\n"
               "  safelane benchmark closed-loop ... --shard 3/8 --json mc-3.json     # then: safelane merge mc.json mc-*.json\n"
               "  mpirun -np 4 safelane benchmark closed-loop ... --json mc.json      # built with SAFELANE_WITH_MPI\n"
               "With --json FILE, finished episodes are journalled in FILE.partial.jsonl; FILE appears only when the\n"

@@ -141,12 +141,11 @@ inline const CLI::Validator kWritableDir(
     },
     "FOLDER (created if missing)", "WritableDir");
 
-/// The choices of a --variant option: the comparison's variants (VariantNames), and "all" when
-/// the option may name every variant at once.
-inline std::vector<std::string> VariantChoices(bool with_all) {
-  std::vector<std::string> v = VariantNames();
-  if (with_all) v.push_back("all");
-  return v;
+/// The help of a --variant option that takes variant specs (safelane/experiment/variants.hpp).
+inline std::string VariantOptionHelp() {
+  std::string names;
+  for (const std::string& n : VariantNames()) names += n + ", ";
+  return "Comma list of variants: " + names + "all (the built-ins), or NAME=MODEL_FILE (any model file), e.g. cv,lstm,mine=out/my-lstm.json";
 }
 
 /// The footer of every subcommand: its examples, then the exit codes.

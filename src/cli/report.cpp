@@ -91,8 +91,9 @@ static const SubcommandRegistrar kReport("report", [](CLI::App& app, Runner& run
                 "Combine results whose commit, configuration or scenario definition differ (warns instead of refusing)");
   sub->add_option("--seed", opts->seed, "Seed of the bootstrap resampling")->capture_default_str();
   sub->add_option("--resamples", opts->resamples, "Bootstrap resamples per interval")->capture_default_str();
-  sub->add_option("--baseline", opts->baseline, "Variant the others are compared with on the same episodes")
-      ->check(CLI::IsMember(VariantChoices(false)))
+  sub->add_option("--baseline", opts->baseline, "Variant the others are compared with on the same episodes (a name in the files)")
+      ->check(CLI::Validator([](const std::string& v) { return IsValidVariantName(v) ? std::string() : "not a variant name: '" + v + "'"; },
+                             "VARIANT", "VariantName"))
       ->capture_default_str();
   sub->add_flag("--no-figures", opts->no_figures, "Tables only");
   AddVerbosityFlags(sub, opts->quiet);

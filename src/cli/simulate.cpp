@@ -63,10 +63,12 @@ int RunSimulate(const SimulateOptions& o) {
   if (o.config) o.config->Check();
   std::vector<std::string> scenarios =
       o.scenario == "all" ? BuiltinScenarioNames() : std::vector<std::string>{o.scenario};
-  std::vector<std::string> variants = o.variant == "all" ? VariantNames() : std::vector<std::string>{o.variant};
   ComparisonOptions copt = o.comparison;
   copt.Validate();
-  for (const std::string& v : variants) VariantPredictorName(v, copt.models);  // validates the name
+  // Every spec parsed and every model file read before anything runs or is written.
+  const std::vector<VariantSpec> specs = ParseVariantSpecs(SplitVariantList(o.variant), copt);
+  std::vector<std::string> variants;
+  for (const VariantSpec& v : specs) variants.push_back(v.name);
   // Resolve every scenario before running anything: a bad file stops the run before any output.
   std::vector<Scenario> resolved;
   for (const std::string& name : scenarios) {
@@ -86,12 +88,14 @@ int RunSimulate(const SimulateOptions& o) {
   nlohmann::json summary = {{"scenarios", nlohmann::json::object()}};
   const bool tty = ShowProgress(o.quiet);
   for (const Scenario& s : resolved) {
-    for (const std::string& v : variants) {
+    for (const VariantSpec& spec : specs) {
+      const std::string& v = spec.name;
       if (tty) std::cerr << "\rsimulating " << s.name << " / " << v << "-mpc ...            " << std::flush;
-      const VariantRun run = RunVariant(s, v, copt);
+      const VariantRun run = RunVariant(s, spec, copt);
       WriteVariantOutputs(dir + "/" + s.name + "/" + v, s, run, copt);
       nlohmann::json m = MetricsJson(run.metrics);
       m["predictor"] = run.predictor;
+      m["variant_spec"] = VariantSpecJson(spec);
       m["status"] = run.episode.status;
       summary["scenarios"][s.name][v] = m;
       if (o.verbose) {
@@ -107,7 +111,10 @@ int RunSimulate(const SimulateOptions& o) {
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
   // The base scenario: member and seed null; a family member: its index and seed (the same).
   const nlohmann::json member = o.seed >= 0 ? nlohmann::json(o.seed) : nlohmann::json(nullptr);
-  summary["settings"] = {{"models", copt.models}, {"member", member}, {"seed", member}, {"variants", variants}};
+  nlohmann::json variant_specs = nlohmann::json::object();  // kind, model file and its SHA-256 of each
+  for (const VariantSpec& v : specs) variant_specs[v.name] = VariantSpecJson(v);
+  summary["settings"] = {{"models", copt.models}, {"member", member}, {"seed", member}, {"variants", variants},
+                         {"variant_specs", variant_specs}};
   // The effective configuration: `safelane simulate --config <out>/summary.json` with the same
   // --scenario and --seed reruns this.
   summary["config"] = {{"closed_loop", ConfigToJson(copt)}};
@@ -162,9 +169,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
   sub->add_option("--scenario", opts->scenario,
                   "Built-in scenario (lane-change, emergency-braking), a scenario .json file, or all")
       ->capture_default_str();
-  sub->add_option("--variant", opts->variant, "lstm, nio, cv, oracle, or all")
-      ->check(CLI::IsMember(VariantChoices(true)))
-      ->capture_default_str();
+  sub->add_option("--variant", opts->variant, VariantOptionHelp())->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->check(kWritableDir)
       ->check(CLI::Validator(NotReplaceableOutput, "FOLDER (new, or an earlier simulate result)", "ReplaceableOutput"))
@@ -178,6 +183,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
       "  safelane simulate                                  # both paper scenarios, all variants -> results/\n"
       "  safelane simulate --scenario emergency-braking --variant lstm --out out/\n"
       "  safelane simulate --scenario my-scenario.json --variant all --seed 7\n"
+      "  safelane simulate --variant cv,lstm,mine=out/my-lstm.json     # a model file of one's own beside the built-ins\n"
       "  safelane simulate --config my.json --variant cv     # closed_loop section of a configuration file\n"
       "  safelane simulate --config out/summary.json --scenario emergency-braking --variant lstm --out rerun/"));
   sub->callback([opts, &run] { run = [opts] { return RunSimulate(*opts); }; });

@@ -6,8 +6,9 @@ add_custom_target(safelane_git_commit
   VERBATIM)
 
 safelane_add_module(core
-  SOURCES validate.cpp geometry.cpp highway.cpp trajectory.cpp version.cpp provenance.cpp io.cpp statistics.cpp ${commit_file}
-  DEPS Eigen3::Eigen)
+  SOURCES validate.cpp geometry.cpp highway.cpp trajectory.cpp version.cpp provenance.cpp io.cpp statistics.cpp checksum.cpp ${commit_file}
+  DEPS Eigen3::Eigen
+  PRIVATE_DEPS PkgConfig::LIBCRYPTO)
 add_dependencies(safelane_core safelane_git_commit)
 target_compile_definitions(safelane_core PRIVATE
   SAFELANE_VERSION_STRING="${PROJECT_VERSION}"

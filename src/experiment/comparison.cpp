@@ -117,11 +117,6 @@ void EfficiencyMetrics(const Scenario& scenario, const std::vector<StepRecord>& 
 
 }  // namespace
 
-const std::vector<std::string>& VariantNames() {
-  static const std::vector<std::string> names = {"lstm", "nio", "cv", "oracle"};
-  return names;
-}
-
 void ComparisonOptions::Validate(const std::string& prefix) const {
   if (models != "sim" && models != "ngsim")
     throw InvalidParameter(prefix + ".models", "expected \"sim\" or \"ngsim\", got \"" + models + "\"");
@@ -130,20 +125,15 @@ void ComparisonOptions::Validate(const std::string& prefix) const {
 }
 
 std::string VariantPredictorName(const std::string& variant, const std::string& models) {
-  if (variant == "lstm" || variant == "nio") return variant + "-" + models;
-  if (variant == "cv" || variant == "oracle") return variant;
-  throw InvalidParameter("variant", "expected one of lstm, nio, cv, oracle; got \"" + variant + "\"");
+  ComparisonOptions o;
+  o.models = models;
+  return ParseVariantSpec(variant, o).predictor;
 }
 
 MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models) {
-  if (variant == "oracle")
-    return [](const EgoObservation& obs) -> std::shared_ptr<const Predictor> {
-      if (!obs.world) throw std::invalid_argument("the oracle variant needs the episode's world");
-      return std::make_shared<OraclePredictor>(obs.world);
-    };
-  // Load once, now: a missing or corrupt model file is reported before the episode starts.
-  std::shared_ptr<const Predictor> p = MakePredictor(VariantPredictorName(variant, models));
-  return [p](const EgoObservation&) { return p; };
+  ComparisonOptions o;
+  o.models = models;
+  return MakeVariantPredictorFactory(ParseVariantSpec(variant, o), o);
 }
 
 namespace {
@@ -316,27 +306,19 @@ void SummariseSteps(const std::vector<StepRecord>& steps, double speed_sum, cons
 
 }  // namespace
 
-// Phases: the episode run with the variant's predictor, every step measured from the recording
-// and the controller's log, then the episode's summaries (risk, forecasts, solves, lane change,
-// command smoothness, efficiency).
-VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options) {
-  options.Validate();
-  VariantRun run;
-  run.variant = variant;
-  run.predictor = VariantPredictorName(variant, options.models);
-  MpcController controller(VariantPredictorFactory(variant, options.models), run.predictor, options.controller);
-  EpisodeOptions eo = options.episode;
-  eo.record = true;
-  run.episode = RunEpisode(scenario, controller, eo);
-
-  const std::vector<Instant> instants = SplitByTime(run.episode.rows);
+// Phases: every step measured from the recording and the controller's log, then the episode's
+// summaries (risk, forecasts, solves, lane change, command smoothness, efficiency).
+MeasuredEpisode MeasureEpisode(const Scenario& scenario, const EpisodeResult& episode, const std::vector<MpcStepLog>& log,
+                               int lane_change_aborts, const ComparisonOptions& options) {
+  const std::vector<Instant> instants = SplitByTime(episode.rows);
   std::unordered_map<int, VehicleGeometry> geometry;
   for (const AgentSpec& a : scenario.agents) geometry[a.id] = GeometryOf(scenario, a.id);
   const auto safe_distance = DefaultSafeDistanceModel();
-  const Recording recording{run.episode.rows, instants, controller.log(), geometry, scenario.EgoVehicle().geometry,
+  const Recording recording{episode.rows, instants, log, geometry, scenario.EgoVehicle().geometry,
                             *safe_distance, scenario.time_step_s};
 
-  EpisodeMetrics& m = run.metrics;
+  MeasuredEpisode out;
+  EpisodeMetrics& m = out.metrics;
   std::vector<double> final_errors;
   double speed_sum = 0.0;
   for (std::size_t k = 0; k < recording.log.size() && k < instants.size(); ++k) {
@@ -345,21 +327,54 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
     CopyControllerLog(recording.log[k], s);
     ForecastErrors(recording, k, s, final_errors);
     AccumulateStep(s, recording.log[k], m);
-    speed_sum += run.episode.rows[instants[k].begin].point.speed_mps;
-    run.steps.push_back(std::move(s));
+    speed_sum += episode.rows[instants[k].begin].point.speed_mps;
+    out.steps.push_back(std::move(s));
   }
-  m.collision = run.episode.ego_collided;
-  SummariseSteps(run.steps, speed_sum, final_errors, scenario.time_step_s, m);
+  m.collision = episode.ego_collided;
+  SummariseSteps(out.steps, speed_sum, final_errors, scenario.time_step_s, m);
+  m.lane_change_aborts = lane_change_aborts;
+  LaneChangeMetrics(scenario, Highway(scenario.road), options.lane_centre_tolerance_m, out.steps, lane_change_aborts, m);
+  CommandSmoothness(out.steps, scenario.time_step_s, m);
+  EfficiencyMetrics(scenario, out.steps, m);
+  m.termination = episode.termination;
+  m.left_road = episode.left_road;
+  m.wall_s = episode.wall_s;
+  m.realtime_factor = episode.wall_s > 0 ? episode.simulated_s / episode.wall_s : 0.0;
+  return out;
+}
+
+VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options) {
+  options.Validate();
+  return RunVariant(scenario, ParseVariantSpec(variant, options), options);
+}
+
+// The episode run with the variant's predictor (the same MPC and decision layer for every
+// variant), then measured (MeasureEpisode).
+VariantRun RunVariant(const Scenario& scenario, const VariantSpec& variant, const ComparisonOptions& options) {
+  options.Validate();
+  VariantRun run;
+  run.variant = variant.name;
+  run.predictor = variant.predictor;
+  run.spec = variant;
+  MpcController controller(MakeVariantPredictorFactory(variant, options), run.predictor, options.controller);
+  EpisodeOptions eo = options.episode;
+  eo.record = true;
+  run.episode = RunEpisode(scenario, controller, eo);
+  MeasuredEpisode measured = MeasureEpisode(scenario, run.episode, controller.log(), controller.aborts(), options);
+  run.steps = std::move(measured.steps);
+  run.metrics = std::move(measured.metrics);
   run.log = controller.TakeLog();  // moved, not copied: every step's forecasts and plan
-  m.lane_change_aborts = controller.aborts();
-  LaneChangeMetrics(scenario, Highway(scenario.road), options.lane_centre_tolerance_m, run.steps, controller.aborts(), m);
-  CommandSmoothness(run.steps, scenario.time_step_s, m);
-  EfficiencyMetrics(scenario, run.steps, m);
-  m.termination = run.episode.termination;
-  m.left_road = run.episode.left_road;
-  m.wall_s = run.episode.wall_s;
-  m.realtime_factor = run.episode.wall_s > 0 ? run.episode.simulated_s / run.episode.wall_s : 0.0;
   return run;
+}
+
+nlohmann::json VariantSpecJson(const VariantSpec& v) {
+  const auto text = [](const std::string& s) { return s.empty() ? nlohmann::json(nullptr) : nlohmann::json(s); };
+  return {{"name", v.name},
+          {"spec", v.spec},
+          {"kind", ToString(v.kind)},
+          {"predictor", v.predictor},
+          {"model_file", text(v.model_file)},
+          {"model_sha256", text(v.model_sha256)}};
 }
 
 nlohmann::json MetricsJson(const EpisodeMetrics& m) {
@@ -473,6 +488,7 @@ void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const
   nlohmann::json j = EpisodeSummaryJson(scenario, run.episode);
   j["variant"] = run.variant;
   j["predictor"] = run.predictor;
+  j["variant_spec"] = VariantSpecJson(run.spec);
   j["models"] = options.models;
   j["config"] = {{"closed_loop", ConfigToJson(options)}};  // docs/configuration.md: --config this file reruns it
   // With a wall-clock limit on the MPC the run depends on the machine's speed (the steps it cut

@@ -38,11 +38,7 @@ void MonteCarloOptions::Validate() const {
   if (result_path.empty() && resume) throw InvalidParameter("resume", "needs a result file (the journal is FILE.partial.jsonl)");
   if (result_path.empty() && max_new_episodes > 0)
     throw InvalidParameter("max_new_episodes", "needs a result file (the journal keeps the episodes run)");
-  for (const std::string& v : variants) {
-    const std::vector<std::string> names = VariantNames();
-    if (std::find(names.begin(), names.end(), v) == names.end()) throw InvalidParameter("variants", "unknown variant \"" + v + "\"");
-  }
-  comparison.Validate("comparison");
+  comparison.Validate("comparison");  // the variants' specs are parsed (their files read) by RunMonteCarlo
 }
 
 namespace {
@@ -51,7 +47,8 @@ namespace {
 // variants, the effective configuration, and the identity a journal must match to be resumed.
 struct PreparedSweep {
   Scenario base;
-  std::vector<std::string> variants;
+  std::vector<VariantSpec> specs;
+  std::vector<std::string> variants;  ///< the specs' names
   ShardSpec shard;
   nlohmann::json scenario_definition;
   nlohmann::json config;  ///< {"closed_loop": ...}: recorded, and part of the identity
@@ -83,10 +80,15 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
   PreparedSweep p;
   p.shard = ShardSpec::Parse(o.shard, "shard");
   p.base = ResolveFamily(o);
-  p.variants = o.variants.empty() ? VariantNames() : o.variants;
+  // Every spec parsed and its model file loaded now: a bad spec or file fails before anything is written.
+  p.specs = ParseVariantSpecs(o.variants, o.comparison);
   const std::string& models = o.comparison.models;
-  for (const std::string& v : p.variants)
-    if (v != "oracle") MakePredictor(VariantPredictorName(v, models));  // fail now on a missing model
+  for (const VariantSpec& v : p.specs) {
+    p.variants.push_back(v.name);
+    nlohmann::json j = VariantSpecJson(v);
+    if (v.kind != VariantKind::kModelFile) j["model_file"] = nullptr;  // where a built-in's file is differs between machines
+    p.id.variant_specs.push_back(std::move(j));
+  }
 
   p.scenario_definition = ScenarioToJson(p.base);
   p.id.scenario = p.base.name;
@@ -104,17 +106,17 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
 }
 
 /// One episode under every variant, as one JSON line.
-std::string RunEpisodeLine(const Scenario& base, int index, long long seed, const std::vector<std::string>& variants,
+std::string RunEpisodeLine(const Scenario& base, int index, long long seed, const std::vector<VariantSpec>& variants,
                            const ComparisonOptions& copt) {
   nlohmann::json line = {{"episode", index}, {"seed", seed + index}, {"variants", nlohmann::json::object()}};
   try {
     const Scenario s = SampleScenario(base, static_cast<std::uint64_t>(seed + index));
     line["sampled"] = SampledParametersJson(s);
-    for (const std::string& v : variants) {
+    for (const VariantSpec& v : variants) {
       const VariantRun run = RunVariant(s, v, copt);
       nlohmann::json m = MetricsJson(run.metrics);
       m["status"] = run.episode.status;
-      line["variants"][v] = m;
+      line["variants"][v.name] = m;
     }
   } catch (const std::exception& e) {
     line["error"] = e.what();
@@ -217,6 +219,7 @@ std::string ResultText(const MonteCarloOptions& o, const PreparedSweep& p, const
     return part.dump(1) + '\n';
   }
   nlohmann::json out = AggregateSweep(p.id, p.scenario_definition, done);
+  for (const VariantSpec& v : p.specs) out["variant_specs"][v.name] = VariantSpecJson(v);  // with the files' paths
   out["provenance"] = provenance;
   out["config"] = p.config;  // rerun: --config <this file> with the same flags
   out["depends_on_wall_clock"] = depends_on_wall_clock;
@@ -254,7 +257,7 @@ MonteCarloOutcome RunMonteCarlo(const MonteCarloOptions& o, const std::function<
     if (on_progress) on_progress({p.base.name, done.size(), out.expected, out.new_episodes, todo.size(), elapsed()});
   };
   const int jobs = RunEpisodes(o, todo, mpi,
-                               [&](int i) { return RunEpisodeLine(p.base, i, o.seed, p.variants, o.comparison); }, on_record);
+                               [&](int i) { return RunEpisodeLine(p.base, i, o.seed, p.specs, o.comparison); }, on_record);
   out.processes = mpi.size() > 1 ? mpi.size() : jobs;
   if (mpi.rank() != 0) {
     out.state = MonteCarloOutcome::State::kPeerRank;

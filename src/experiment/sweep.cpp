@@ -33,7 +33,7 @@ std::string Fnv1a64Hex(const std::string& text) {
 
 json SweepIdentity::ToJson() const {
   return {{"scenario", scenario}, {"seed", seed},     {"episodes", episodes},      {"variants", variants},
-          {"models", models},     {"commit", commit}, {"config_hash", config_hash}};
+          {"models", models},     {"commit", commit}, {"config_hash", config_hash}, {"variant_specs", variant_specs}};
 }
 
 SweepIdentity SweepIdentity::FromJson(const json& j, const std::string& source) {
@@ -46,6 +46,8 @@ SweepIdentity SweepIdentity::FromJson(const json& j, const std::string& source) 
     id.models = j.at("models").get<std::string>();
     id.commit = j.at("commit").get<std::string>();
     id.config_hash = j.at("config_hash").get<std::string>();
+    // Absent in files of earlier versions: they differ from every sweep of this one.
+    id.variant_specs = j.value("variant_specs", json::array());
   } catch (const json::exception& e) {
     throw InputError(source, 0, std::string("bad sweep identity: ") + e.what());
   }
@@ -228,6 +230,10 @@ json AggregateSweep(const SweepIdentity& id, const json& scenario_definition, co
     throw InputError(source, 0, std::string("malformed episode record: ") + e.what());
   }
   out["errors"] = errors;
+  json specs = json::object();  // what each variant ran: kind, model file, SHA-256
+  for (const json& v : id.variant_specs)
+    if (v.is_object() && v.contains("name")) specs[v["name"].get<std::string>()] = v;
+  out["variant_specs"] = specs;
   out["scenario_definition"] = scenario_definition;
   out["ci95_method"] = kSummaryCi95Method;
   json episode_records = json::array();

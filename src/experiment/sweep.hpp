@@ -32,6 +32,11 @@ struct SweepIdentity {
   std::vector<std::string> variants;
   std::string models;
   std::string commit;       ///< build that runs the episodes (GetBuildInfo().commit)
+  /// Per variant, in `variants` order: {"name", "spec", "kind", "predictor", "model_file",
+  /// "model_sha256"} (VariantSpecJson), model_file null for a built-in network (its file's place
+  /// differs between machines; its SHA-256 identifies it), so that a journal or shard of another
+  /// model file is not resumed or merged.
+  nlohmann::json variant_specs = nlohmann::json::array();
   std::string config_hash;  ///< Fnv1a64Hex(config.dump())
 
   /// Sets config_hash from `config`.

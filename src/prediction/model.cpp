@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -79,6 +80,9 @@ int IntField(const json& j, const char* key, long long lo, long long hi) {
   return static_cast<int>(x);
 }
 
+// FNV-1a 64 with the offset basis 1469598103934665603 (0x14650fb0739d0383): one digit short
+// of the published 14695981039346656037, kept because every model file's checksum uses it
+// (docs/models.md, "The checksum"). The prime is FNV's 1099511628211.
 std::uint64_t Fnv1a64(const std::string& s) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) {
@@ -92,6 +96,58 @@ std::string Hex(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
   return buf;
+}
+
+// The text of the top-level member `key` of the JSON object `text` exactly as it stands in the
+// file (the text is valid JSON: json::parse read it); "" when there is none.
+std::string RawMemberText(const std::string& text, const std::string& key) {
+  std::size_t i = 0;
+  const auto ws = [&] {
+    while (i < text.size() && (text[i] == ' ' || text[i] == '\t' || text[i] == '\n' || text[i] == '\r')) ++i;
+  };
+  const auto skip_string = [&] {  // at the opening quote; ends after the closing one
+    for (++i; i < text.size() && text[i] != '"'; ++i)
+      if (text[i] == '\\') ++i;
+    ++i;
+  };
+  const auto skip_value = [&] {
+    if (text[i] == '"') return skip_string();
+    if (text[i] != '{' && text[i] != '[') {
+      while (i < text.size() && std::string(",}] \t\r\n").find(text[i]) == std::string::npos) ++i;
+      return;
+    }
+    int depth = 0;
+    while (i < text.size()) {
+      const char c = text[i];
+      if (c == '"') {
+        skip_string();
+        continue;
+      }
+      ++i;
+      if (c == '{' || c == '[') ++depth;
+      if ((c == '}' || c == ']') && --depth == 0) return;
+    }
+  };
+  ws();
+  if (i >= text.size() || text[i] != '{') return "";
+  ++i;
+  while (true) {
+    ws();
+    if (i >= text.size() || text[i] != '"') return "";
+    const std::size_t key_begin = i + 1;
+    skip_string();
+    const std::string name = text.substr(key_begin, i - 1 - key_begin);
+    ws();
+    if (i >= text.size() || text[i] != ':') return "";
+    ++i;
+    ws();
+    const std::size_t value_begin = i;
+    skip_value();
+    if (name == key) return text.substr(value_begin, i - value_begin);
+    ws();
+    if (i >= text.size() || text[i] != ',') return "";
+    ++i;
+  }
 }
 
 // A float as the shortest decimal that reads back to the same float (9 significant digits).
@@ -184,9 +240,10 @@ void SaveModel(const PredictionModel& model, const std::string& path) {
 PredictionModel LoadModel(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "cannot open model file");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   json file;
   try {
-    file = json::parse(in);
+    file = json::parse(text);
   } catch (const json::exception& e) {
     throw InputError(path, 0, std::string("corrupt model file (not valid JSON): ") + e.what());
   }
@@ -198,10 +255,13 @@ PredictionModel LoadModel(const std::string& path) {
       throw InputError(path, 0, "model format version " + std::to_string(version) + " is not supported (this build reads version " +
                                     std::to_string(PredictionModel::kFormatVersion) + ")");
     const json& content = file.at("content");
+    // docs/models.md, "The checksum": FNV-1a 64 (this offset basis) of the bytes of `content`
+    // as they stand in the file; SaveModel writes them as nlohmann-json's dump(), which a file
+    // re-indented by hand may still match.
     const std::string expected = file.at("checksum_fnv1a64");
-    if (Hex(Fnv1a64(content.dump())) != expected)
-      throw InputError(path, 0, "corrupt model file: checksum mismatch (expected " + expected + ", content gives " +
-                                    Hex(Fnv1a64(content.dump())) + ")");
+    const std::string raw = Hex(Fnv1a64(RawMemberText(text, "content")));
+    if (raw != expected && Hex(Fnv1a64(content.dump())) != expected)
+      throw InputError(path, 0, "corrupt model file: checksum mismatch (expected " + expected + ", content gives " + raw + ")");
     // Validated before the networks are allocated: a negative or huge size must not reach Eigen.
     const ArchitectureOptions architecture = ArchitectureFromJson(content.at("architecture"));
     architecture.Validate();

@@ -1,6 +1,7 @@
 #pragma once
-// The paper's comparison (docs/closed-loop.md): one scenario, the same MPC, four predictors
-// (variants "lstm", "nio", "cv", "oracle"), and per episode the metrics of the risk index and
+// The paper's comparison (docs/closed-loop.md): one scenario, the same MPC, one predictor per
+// variant (the built-ins "lstm", "nio", "cv", "oracle", model files and predictors registered by
+// code: safelane/experiment/variants.hpp), and per episode the metrics of the risk index and
 // the surrogate safety measures, the prediction error along the episode and the MPC's timing.
 #include <cstdint>
 #include <map>
@@ -14,11 +15,9 @@
 #include "safelane/sim/mpc_controller.hpp"
 #include "safelane/traffic/scenario.hpp"
 #include "safelane/core/fields.hpp"
+#include "safelane/experiment/variants.hpp"
 
 namespace safelane {
-
-/// The variants, in table order.
-const std::vector<std::string>& VariantNames();
 
 struct ComparisonOptions {
   /// Which trained networks the "lstm" and "nio" variants load: "sim" (trained on the traffic
@@ -143,6 +142,7 @@ constexpr double kChatterDeadband_mps3 = 0.01;
 struct VariantRun {
   std::string variant;
   std::string predictor;
+  VariantSpec spec;  ///< what ran: kind, model file and its SHA-256
   EpisodeResult episode;
   std::vector<StepRecord> steps;
   EpisodeMetrics metrics;
@@ -151,13 +151,32 @@ struct VariantRun {
   std::vector<MpcStepLog> log;
 };
 
-/// The predictor of a variant ("lstm", "nio", "cv", "oracle"); the oracle needs the episode's
-/// world and so is made at its first step.
+/// The predictor of a variant spec (ParseVariantSpec with `models`): the oracle needs the
+/// episode's world and so is made at its first step.
 MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models);
+/// The predictor's name of a variant spec: "lstm-sim" for "lstm" with models "sim", the model's
+/// name for NAME=MODEL_FILE, else the variant's name. Throws InvalidParameter("variant") if unknown.
 std::string VariantPredictorName(const std::string& variant, const std::string& models);
 
-/// Runs one episode of `scenario` with the variant's MPC.
+/// An episode's per-step records and metrics, from what the episode recorded (RunEpisode with
+/// record = true) and the MPC's log of every step: the metric phase of RunVariant, for a
+/// program that runs its own controller. `lane_change_aborts`: MpcController::aborts().
+struct MeasuredEpisode {
+  std::vector<StepRecord> steps;
+  EpisodeMetrics metrics;
+};
+MeasuredEpisode MeasureEpisode(const Scenario& scenario, const EpisodeResult& episode, const std::vector<MpcStepLog>& log,
+                               int lane_change_aborts, const ComparisonOptions& options = {});
+
+/// Runs one episode of `scenario` with the variant's MPC; `variant` is a spec (ParseVariantSpec:
+/// "lstm", "mine=out/my-lstm.json", a registered name).
 VariantRun RunVariant(const Scenario& scenario, const std::string& variant, const ComparisonOptions& options = {});
+/// The same with a parsed spec (no file is checked again).
+VariantRun RunVariant(const Scenario& scenario, const VariantSpec& variant, const ComparisonOptions& options = {});
+
+/// {"name", "spec", "kind", "predictor", "model_file", "model_sha256"} (null where none), as
+/// recorded in summary.json and the Monte-Carlo result files.
+nlohmann::json VariantSpecJson(const VariantSpec& spec);
 
 nlohmann::json MetricsJson(const EpisodeMetrics& m);
 /// forecasts.csv: one row per control step, vehicle and horizon point:

@@ -23,7 +23,10 @@ struct MonteCarloOptions {
   std::string scenario = "lane-change";  ///< a built-in scenario's name or a scenario file with a family
   int episodes = 20;                     ///< [1, 1000000]
   long long seed = 1;                    ///< episode i draws the family's member with seed + i (>= 0)
-  std::vector<std::string> variants;     ///< VariantNames() subset; empty: all
+  /// Variant specs (ParseVariantSpec: "lstm", a registered name, "mine=out/my-lstm.json", or
+  /// "all": the built-ins); empty: the built-ins. Parsed, and model files loaded, before any
+  /// episode runs: InvalidParameter("variants") or InputError naming the file.
+  std::vector<std::string> variants;
   int jobs = 1;                          ///< worker processes [1, 256] (1 under MPI: one process per rank)
   std::string result_path;               ///< result file ("" = none: nothing journalled or written)
   std::string shard = "0/1";             ///< "I/N": run only episodes i with i mod N == I (needs result_path)
