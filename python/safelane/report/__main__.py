@@ -70,8 +70,9 @@ def build(args, work, warn):
         if mc.errors:
             md += [f"{len(mc.errors)} episode(s) failed and are left out: " +
                    "; ".join(f"seed {e.seed}: {e.error}" for e in mc.errors[:5]), ""]
+        vt = tables.variants_table(f"{scenario}-variants", mc.variants, mc.variant_specs, f"the sweep of {scenario}")
         for t in (tables.summary_table(st, "mean", mixed), tables.summary_table(st, "median", mixed),
-                  tables.counts_table(st, mixed), tables.paired_table(st, mixed)):
+                  tables.counts_table(st, mixed), tables.paired_table(st, mixed)) + ((vt,) if vt else ()):
             short = t.name[len(scenario) + 1:]
             _write(os.path.join(work, sec, "tables", f"{short}.md"), t.markdown(), written)
             _write(os.path.join(work, sec, "tables", f"{short}.tex"), t.latex(), written)
@@ -97,6 +98,10 @@ def build(args, work, warn):
             _write(os.path.join(work, sec, "tables", "metrics.md"), t.markdown(), written)
             _write(os.path.join(work, sec, "tables", "metrics.tex"), t.latex(), written)
             md += [t.markdown(), f"(LaTeX: [{sec}/tables/metrics.tex]({sec}/tables/metrics.tex))", ""]
+            vt = tables.variants_table(f"simulate-{scenario}-variants".replace("#", "-"), variants, f.variant_specs,
+                                       f"simulate {scenario}")
+            if vt:
+                md += _table(work, sec, "variants", vt, written)
             if not args.no_figures:
                 figures.simulate(f, scenario, variants, os.path.join(work, sec, "figures"), written)
             else:

@@ -108,6 +108,9 @@ class MonteCarloFile:
         if not isinstance(records, list):
             raise InputError(f"{path}: episode records: expected an array")
         self.variants = list(_field(sweep, "variants", path + ": sweep"))
+        # What each variant ran (kind, predictor, model file, SHA-256); absent in files of older
+        # versions. The sweep identity's list lacks a built-in network's file path.
+        self.variant_specs = variant_specs(j.get("variant_specs") or sweep.get("variant_specs"), path)
         self.episodes = []
         for i, r in enumerate(records):
             where = f"{path}: episode record {i}"
@@ -125,8 +128,23 @@ class MonteCarloFile:
             self.episodes.append(Episode(r["seed"], r["episode"], path, r.get("sampled"), r.get("error"), vs))
 
     def identity(self):
+        sha = {v: s.get("model_sha256") for v, s in sorted(self.variant_specs.items())}
         return {"provenance.commit": self.commit, "sweep.config_hash": self.sweep.get("config_hash"),
-                "sweep.models": self.sweep.get("models"), "sweep.scenario": self.scenario}
+                "sweep.models": self.sweep.get("models"), "sweep.scenario": self.scenario,
+                "variant model files (SHA-256)": sha or None}
+
+
+def variant_specs(specs, path):
+    """{variant: {"name", "spec", "kind", "predictor", "model_file", "model_sha256"}} from the
+    object (simulate's settings, the Monte-Carlo result) or list (the sweep identity) of a
+    result file; {} when absent (files of older versions)."""
+    if specs is None:
+        return {}
+    if isinstance(specs, list):
+        specs = {s.get("name"): s for s in specs if isinstance(s, dict)}
+    if not isinstance(specs, dict) or not all(isinstance(s, dict) for s in specs.values()):
+        raise InputError(f"{path}: variant_specs: expected an object of objects")
+    return specs
 
 
 class SimulateFile:
@@ -138,6 +156,7 @@ class SimulateFile:
         if not isinstance(self.scenarios, dict) or not self.scenarios:
             raise InputError(f"{path}: scenarios: expected a non-empty object")
         self.settings = j.get("settings", {})
+        self.variant_specs = variant_specs(self.settings.get("variant_specs"), path)
         self.config = j.get("config")
         self.provenance = j.get("provenance") or {}
         self.commit = self.provenance.get("commit")
@@ -260,6 +279,10 @@ class MonteCarloSet:
         self.episodes.sort(key=lambda e: e.seed)
         self.commit = files[0].commit
         self.models = files[0].sweep.get("models")
+        self.variant_specs = {}
+        for f in files:
+            for v, spec in f.variant_specs.items():
+                self.variant_specs.setdefault(v, spec)
         self.errors = [e for e in self.episodes if e.error]
 
     def seeds_text(self):

@@ -173,3 +173,20 @@ def simulate_table(sim, scenario, variants, mixed=False):
                f"commit {commit}; from {sim.path.rsplit('/', 2)[-2] if '/' in sim.path else sim.path}"
                f"{'; combines runs that differ (--allow-mixed)' if mixed else ''}.")
     return Table(f"simulate-{scenario}".replace("#", "-"), caption, header, rows, wide=len(variants) > 3)
+
+
+def variants_table(name, variants, specs, source):
+    """What each variant ran: its kind, predictor, model file and the file's SHA-256 (from the
+    result files' variant_specs), or None when the files do not record it (older versions)."""
+    if not any(v in specs for v in variants):
+        return None
+    rows = []
+    for v in variants:
+        s = specs.get(v, {})
+        rows.append([M.label(v), str(s.get("kind") or "n/a"), str(s.get("predictor") or "n/a"),
+                     str(s.get("model_file") or "-"), str(s.get("model_sha256") or "-")])
+    caption = (f"The variants of {source}: kind (network, constant-velocity, oracle, model-file, registered), "
+               "predictor, model file and the SHA-256 of its bytes (a built-in network's file is not recorded "
+               "in a sweep's identity; its SHA-256 identifies it).")
+    return Table(name, caption, ["variant", "kind", "predictor", "model file", "SHA-256"], rows,
+                 align="lllll", wide=True)
