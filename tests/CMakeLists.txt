@@ -42,8 +42,9 @@ endif()
 # statsmodels; scripts/install-deps.sh installs them).
 add_test(NAME report_statistics
   COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+# test_model_file.py also runs the safelane program on a model file written from Python.
 set_tests_properties(report_statistics PROPERTIES LABELS unit
-  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
 
 # The results pages of docs/results/ are what `safelane report` makes of the result files
 # committed there: the report is made again and its tables and report.md compared, file by file.

@@ -3,12 +3,13 @@
 // extrapolates the heading and so any lateral drift). It implements the one Predictor interface
 // (safelane/prediction/predictor.hpp), is checked against the contract (answers at exactly the
 // requested times, with the agent's footprint), and is then given to the closed-loop MPC in the
-// paper's lane-change scenario, next to the toolkit's constant-velocity predictor.
+// paper's lane-change scenario, registered as the variant "cv-lane" (RegisterVariant) and run
+// with RunVariant next to the toolkit's constant-velocity variant.
 //
 // Usage: example_custom_predictor [DURATION_S]   (default: the scenario's 20 s)
 // Prints the new predictor's forecast for one vehicle of the first scene, then for both
-// predictors in the closed loop: collision, smallest gap to the leader, lane changes started and
-// the episode's status. Writes nothing.
+// variants in the closed loop: collision, smallest gap to the leader, the lane change's outcome
+// and the episode's status. Writes nothing.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -89,16 +90,18 @@ int main(int argc, char** argv) {
     }
   }
 
-  // 2. In the closed loop: the same MPC, two predictors. RunVariant does this for the built-in
-  //    variants; a new predictor goes straight into MpcController.
+  // 2. In the closed loop: the same MPC, two predictors. Registered as a variant (no edit of the
+  //    library: safelane/experiment/variants.hpp), it runs through RunVariant like the built-in
+  //    "cv", with the comparison's metrics; a sweep takes it in MonteCarloOptions::variants.
+  RegisterVariant("cv-lane", [predictor](const ComparisonOptions&) -> MpcController::PredictorFactory {
+    return [predictor](const EgoObservation&) { return predictor; };
+  });
   ComparisonOptions options;
-  for (const std::shared_ptr<const Predictor>& p :
-       {std::shared_ptr<const Predictor>(predictor), std::shared_ptr<const Predictor>(std::make_shared<ConstantVelocityPredictor>())}) {
-    MpcController controller(p, options.controller);
-    const EpisodeResult r = RunEpisode(scenario, controller, options.episode);
-    std::printf("%-12s collision %-3s  min gap to leader %6.2f m  lane changes started %d  (%s)\n",
-                controller.name().c_str(), r.ego_collided ? "YES" : "no", r.min_ego_gap_m,
-                controller.lane_changes_started(), r.status.c_str());
+  for (const char* variant : {"cv-lane", "cv"}) {
+    const VariantRun run = RunVariant(scenario, variant, options);
+    std::printf("%-8s (%s) collision %-3s  min gap to leader %6.2f m  lane change %s  (%s)\n", variant,
+                ToString(run.spec.kind).c_str(), run.metrics.collision ? "YES" : "no", run.metrics.min_gap_m,
+                run.metrics.lane_change_outcome.c_str(), run.episode.status.c_str());
   }
   return 0;
 }
