@@ -163,3 +163,42 @@ def test_report_writes_the_tables_and_exits_3_on_bad_input(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "nmpc.json and" in err and "nmpc-other.json differ in provenance.commit" in err
     assert not os.path.exists(os.path.join(tmp_path, "bad"))
+
+
+def _sweep_file(variant_specs, names):
+    records = [{"episode": i, "seed": 1 + i, "variants": {v: {"collision": False, "max_rai_gap": 0.1 * i} for v in names}}
+               for i in range(2)]
+    sweep = {"scenario": "lane-change", "seed": 1, "episodes": 2, "variants": names, "models": "sim",
+             "commit": "abc", "config_hash": "0123"}
+    j = {"scenario": "lane-change", "sweep": sweep, "episode_records": records, "provenance": {"commit": "abc"}}
+    if variant_specs is not None:
+        j["variant_specs"] = variant_specs
+    return j
+
+
+def test_monte_carlo_variant_specs_and_unknown_variants(tmp_path):
+    from safelane.report import metrics as M
+    from safelane.report import tables as T
+    specs = {"cv": {"name": "cv", "kind": "constant-velocity", "predictor": "cv", "model_file": None, "model_sha256": None},
+             "mine": {"name": "mine", "kind": "model-file", "predictor": "lstm-sim", "model_file": "out/my.json",
+                      "model_sha256": "ab" * 32}}
+    f = R.load(_write(tmp_path, "mc.json", _sweep_file(specs, ["cv", "mine"])))
+    mc = R.MonteCarloSet([f])
+    assert mc.variants == ["cv", "mine"]  # an unknown name after the paper's order
+    t = T.variants_table("lane-change-variants", mc.variants, mc.variant_specs, "the sweep")
+    assert t.rows == [["CV-MPC", "constant-velocity", "cv", "-", "-"],
+                      ["mine", "model-file", "lstm-sim", "out/my.json", "ab" * 32]]
+    assert M.colour("mine") not in M.VARIANT_COLOURS.values()  # a spare colour
+    # Files of older versions have no variant_specs: no table, still read.
+    old = R.load(_write(tmp_path, "old.json", _sweep_file(None, ["cv"])))
+    assert old.variant_specs == {}
+    assert T.variants_table("x", ["cv"], R.MonteCarloSet([old]).variant_specs, "the sweep") is None
+    # Two sweeps whose "mine" ran different files are not pooled.
+    other = copy.deepcopy(specs)
+    other["mine"]["model_sha256"] = "cd" * 32
+    j2 = _sweep_file(other, ["cv", "mine"])
+    for r in j2["episode_records"]:
+        r["seed"] += 10
+    g = R.load(_write(tmp_path, "mc2.json", j2))
+    with pytest.raises(R.InputError, match="SHA-256"):
+        R.check_compatible([f, g])

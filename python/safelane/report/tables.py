@@ -175,7 +175,7 @@ def simulate_table(sim, scenario, variants, mixed=False):
     return Table(f"simulate-{scenario}".replace("#", "-"), caption, header, rows, wide=len(variants) > 3)
 
 
-def variants_table(name, variants, specs, source):
+def variants_table(name, variants, specs, source, note=""):
     """What each variant ran: its kind, predictor, model file and the file's SHA-256 (from the
     result files' variant_specs), or None when the files do not record it (older versions)."""
     if not any(v in specs for v in variants):
@@ -186,7 +186,6 @@ def variants_table(name, variants, specs, source):
         rows.append([M.label(v), str(s.get("kind") or "n/a"), str(s.get("predictor") or "n/a"),
                      str(s.get("model_file") or "-"), str(s.get("model_sha256") or "-")])
     caption = (f"The variants of {source}: kind (network, constant-velocity, oracle, model-file, registered), "
-               "predictor, model file and the SHA-256 of its bytes (a built-in network's file is not recorded "
-               "in a sweep's identity; its SHA-256 identifies it).")
+               f"predictor, model file and the SHA-256 of its bytes{note}.")
     return Table(name, caption, ["variant", "kind", "predictor", "model file", "SHA-256"], rows,
                  align="lllll", wide=True)
