@@ -150,7 +150,7 @@ static const SubcommandRegistrar kBenchClosedLoop("benchmark closed-loop", [](CL
   sub->add_option("--models", opts->sweep.comparison.models, "Networks for lstm/nio: sim or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))
       ->capture_default_str();
-  sub->add_option("--variant", opts->variant, VariantOptionHelp())->capture_default_str();
+  sub->add_option("--variant", opts->variant, VariantOptionHelp())->check(kVariantList)->capture_default_str();
   AddVerbosityFlags(sub, opts->quiet);
   sub->add_option("--duration", opts->sweep.duration_s, "Episode duration [s] instead of the scenario's (0 = the scenario's)")
       ->capture_default_str();

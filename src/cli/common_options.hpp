@@ -148,6 +148,19 @@ inline std::string VariantOptionHelp() {
   return "Comma list of variants: " + names + "all (the built-ins), or NAME=MODEL_FILE (any model file), e.g. cv,lstm,mine=out/my-lstm.json";
 }
 
+/// The check of a --variant option at parse time (exit 2): the comma list's names, without
+/// reading any model file (those are read when the run starts: exit 3 naming the file).
+inline const CLI::Validator kVariantList(
+    [](const std::string& list) {
+      try {
+        CheckVariantSpecNames(SplitVariantList(list));
+      } catch (const InvalidParameter& e) {
+        return std::string(e.what()).substr(e.field().size() + 2);
+      }
+      return std::string();
+    },
+    "SPEC[,SPEC...]", "VariantList");
+
 /// The footer of every subcommand: its examples, then the exit codes.
 inline std::string HelpFooter(const std::string& examples) {
   return "Examples:\n" + examples +

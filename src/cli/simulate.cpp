@@ -169,7 +169,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
   sub->add_option("--scenario", opts->scenario,
                   "Built-in scenario (lane-change, emergency-braking), a scenario .json file, or all")
       ->capture_default_str();
-  sub->add_option("--variant", opts->variant, VariantOptionHelp())->capture_default_str();
+  sub->add_option("--variant", opts->variant, VariantOptionHelp())->check(kVariantList)->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->check(kWritableDir)
       ->check(CLI::Validator(NotReplaceableOutput, "FOLDER (new, or an earlier simulate result)", "ReplaceableOutput"))

@@ -81,7 +81,12 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
   p.shard = ShardSpec::Parse(o.shard, "shard");
   p.base = ResolveFamily(o);
   // Every spec parsed and its model file loaded now: a bad spec or file fails before anything is written.
-  p.specs = ParseVariantSpecs(o.variants, o.comparison);
+  try {
+    p.specs = ParseVariantSpecs(o.variants, o.comparison);
+  } catch (const InvalidParameter& e) {
+    if (e.field() != "variant") throw;
+    throw InvalidParameter("variants", std::string(e.what()).substr(e.field().size() + 2));
+  }
   const std::string& models = o.comparison.models;
   for (const VariantSpec& v : p.specs) {
     p.variants.push_back(v.name);

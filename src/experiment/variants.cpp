@@ -124,32 +124,64 @@ std::vector<std::string> VariantNames() {
   return out;
 }
 
+namespace {
+
+// The name and model file of a spec, checked without reading any file: a valid name, a path
+// after '=', a registered name for NAME and not for NAME=MODEL_FILE.
+struct SpecText {
+  std::string name, model_file;
+  bool is_file = false;
+};
+
+SpecText CheckSpecText(const std::string& text) {
+  SpecText t;
+  const std::size_t eq = text.find('=');
+  t.name = text.substr(0, eq);
+  t.is_file = eq != std::string::npos;
+  if (!IsValidVariantName(t.name))
+    throw InvalidParameter("variant", "spec " + Quoted(text) + ": invalid variant name " + Quoted(t.name) +
+                                          " (letters, digits, '_', '.', '-'; not \"all\")");
+  if (!t.is_file) {
+    Find(t.name);  // unknown: InvalidParameter listing the registered names
+    return t;
+  }
+  t.model_file = text.substr(eq + 1);
+  if (t.model_file.empty()) throw InvalidParameter("variant", "spec " + Quoted(text) + ": NAME=MODEL_FILE without a model file");
+  for (const std::string& b : VariantNames())
+    if (b == t.name)
+      throw InvalidParameter("variant", "spec " + Quoted(text) + ": " + Quoted(t.name) +
+                                            " is a registered variant; give the model file another name");
+  return t;
+}
+
+std::vector<std::string> Expand(const std::vector<std::string>& specs) {
+  if (specs.empty()) return BuiltinVariantNames();
+  std::vector<std::string> expanded;
+  for (const std::string& s : specs) {
+    if (s == "all") expanded.insert(expanded.end(), BuiltinVariantNames().begin(), BuiltinVariantNames().end());
+    else expanded.push_back(s);
+  }
+  return expanded;
+}
+
+}  // namespace
+
 VariantSpec ParseVariantSpec(const std::string& text, const ComparisonOptions& options) {
+  const SpecText t = CheckSpecText(text);
   VariantSpec s;
   s.spec = text;
-  const std::size_t eq = text.find('=');
-  s.name = text.substr(0, eq);
-  if (!IsValidVariantName(s.name))
-    throw InvalidParameter("variant", "spec " + Quoted(text) + ": invalid variant name " + Quoted(s.name) +
-                                          " (letters, digits, '_', '.', '-'; not \"all\")");
-  if (eq != std::string::npos) {
+  s.name = t.name;
+  if (t.is_file) {
     s.kind = VariantKind::kModelFile;
-    s.model_file = text.substr(eq + 1);
-    if (s.model_file.empty())
-      throw InvalidParameter("variant", "spec " + Quoted(text) + ": NAME=MODEL_FILE without a model file");
-    for (const std::string& b : VariantNames())
-      if (b == s.name)
-        throw InvalidParameter("variant", "spec " + Quoted(text) + ": " + Quoted(s.name) +
-                                              " is a registered variant; give the model file another name");
+    s.model_file = t.model_file;
     // Loaded and checked now (format, checksum, architecture): InputError naming the file.
     s.predictor = LoadModel(s.model_file).name;
     s.model_sha256 = FileSha256Hex(s.model_file);
     return s;
   }
-  const RegisteredVariant v = Find(s.name);
-  s.kind = v.kind;
+  s.kind = Find(s.name).kind;
   s.predictor = s.name;
-  if (v.kind == VariantKind::kNetwork) {
+  if (s.kind == VariantKind::kNetwork) {
     options.Validate();
     s.predictor = NetworkModelName(s.name, options);
     s.model_file = FindModelFile(s.predictor);
@@ -157,6 +189,20 @@ VariantSpec ParseVariantSpec(const std::string& text, const ComparisonOptions& o
     s.model_sha256 = FileSha256Hex(s.model_file);
   }
   return s;
+}
+
+std::vector<std::string> CheckVariantSpecNames(const std::vector<std::string>& specs) {
+  std::vector<std::string> names;
+  std::map<std::string, std::string> seen;  // name -> its spec
+  for (const std::string& s : Expand(specs)) {
+    const SpecText t = CheckSpecText(s);
+    const auto [it, inserted] = seen.emplace(t.name, s);
+    if (!inserted)
+      throw InvalidParameter("variant", "two variants named " + Quoted(t.name) + " (" + Quoted(it->second) + " and " +
+                                            Quoted(s) + ")");
+    names.push_back(t.name);
+  }
+  return names;
 }
 
 std::vector<std::string> SplitVariantList(const std::string& list) {
@@ -174,22 +220,9 @@ std::vector<std::string> SplitVariantList(const std::string& list) {
 }
 
 std::vector<VariantSpec> ParseVariantSpecs(const std::vector<std::string>& specs, const ComparisonOptions& options) {
-  std::vector<std::string> expanded;
-  for (const std::string& s : specs) {
-    if (s == "all") expanded.insert(expanded.end(), BuiltinVariantNames().begin(), BuiltinVariantNames().end());
-    else expanded.push_back(s);
-  }
-  if (specs.empty()) expanded = BuiltinVariantNames();
+  CheckVariantSpecNames(specs);  // every name first, before any file is read
   std::vector<VariantSpec> out;
-  std::map<std::string, std::string> seen;  // name -> its spec
-  for (const std::string& s : expanded) {
-    VariantSpec v = ParseVariantSpec(s, options);
-    const auto [it, inserted] = seen.emplace(v.name, s);
-    if (!inserted)
-      throw InvalidParameter("variant", "two variants named " + Quoted(v.name) + " (" + Quoted(it->second) + " and " +
-                                            Quoted(s) + ")");
-    out.push_back(std::move(v));
-  }
+  for (const std::string& s : Expand(specs)) out.push_back(ParseVariantSpec(s, options));
   return out;
 }
 

@@ -227,22 +227,41 @@ TEST_CASE("simulate runs a model file beside the built-ins and records it", "[in
   CHECK(summary.at("scenarios").begin()->at("mine").at("variant_spec").at("spec") == "mine=" + copy);
   CHECK(summary.at("settings").at("variants") == json({"lstm", "mine"}));
 
-  // Refusals: exit 3 naming the spec or file, nothing written.
+  // Refusals, nothing written: a bad list is a bad command line (exit 2), a bad file bad input (3).
   const std::string refused = dir / "refused";
-  const std::pair<std::string, std::string> bad[] = {
-      {"cv,nope", "unknown variant \"nope\""},
-      {"cv,mine=", "without a model file"},
-      {"mine=" + (dir / "missing.json"), dir / "missing.json"},
-      {"cv,cv", "two variants named \"cv\""},
-      {"cv,a=" + copy + ",a=" + copy, "two variants named \"a\""},
+  struct Refusal {
+    std::string spec, message;
+    int exit_code;
   };
-  for (const auto& [spec_text, message] : bad) {
-    INFO(spec_text);
-    CHECK(Run(cli + " --variant " + spec_text + " --out " + refused, dir / "err") == 3);
-    CHECK_THAT(Slurp(dir / "err"), Catch::Contains(message));
+  const Refusal bad[] = {
+      {"cv,nope", "unknown variant \"nope\"", 2},
+      {"cv,mine=", "without a model file", 2},
+      {"cv,cv", "two variants named \"cv\"", 2},
+      {"cv,a=" + copy + ",a=" + copy, "two variants named \"a\"", 2},
+      {"all,nio", "two variants named \"nio\"", 2},
+      {"lstm=" + copy, "is a registered variant", 2},
+      {"cv,mine=" + (dir / "missing.json"), dir / "missing.json", 3},
+      {"cv,mine=" + (dir / "short.json"), "not a safelane prediction model", 3},
+  };
+  for (const Refusal& r : bad) {
+    INFO(r.spec);
+    CHECK(Run(cli + " --variant " + r.spec + " --out " + refused, dir / "err") == r.exit_code);
+    const std::string err = Slurp(dir / "err");
+    CHECK_THAT(err, Catch::Contains(r.message));
+    if (r.exit_code == 2) CHECK_THAT(err, Catch::Contains("--variant"));
     CHECK_FALSE(fs::exists(refused));
     CHECK_FALSE(fs::exists(refused + ".partial"));
   }
+  // The same through benchmark closed-loop: a missing file is refused before the journal is made.
+  const std::string mc = dir / "mc.json";
+  CHECK(Run(std::string(SAFELANE_CLI) + " benchmark closed-loop --quiet --episodes 1 --duration 2 --variant cv,mine=" +
+                (dir / "missing.json") + " --json " + mc,
+            dir / "err") == 3);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains(dir / "missing.json"));
+  CHECK_FALSE(fs::exists(mc + ".partial.jsonl"));
+  CHECK(Run(std::string(SAFELANE_CLI) + " benchmark closed-loop --quiet --episodes 1 --variant cv,cv --json " + mc,
+            dir / "err") == 2);
+  CHECK_THAT(Slurp(dir / "err"), Catch::Contains("two variants named \"cv\""));
 }
 
 TEST_CASE("a predictor registered by code runs in a Monte-Carlo sweep in worker processes", "[integration][variants]") {

@@ -60,6 +60,10 @@ VariantSpec ParseVariantSpec(const std::string& spec, const ComparisonOptions& o
 /// Every spec of `specs` (each one spec, or "all": the built-ins; empty: the built-ins), in
 /// order; two variants of one name throw InvalidParameter("variant").
 std::vector<VariantSpec> ParseVariantSpecs(const std::vector<std::string>& specs, const ComparisonOptions& options);
+/// The names of `specs` ("all" expanded; empty: the built-ins), checked without reading any
+/// file: an invalid or unknown name, NAME= without a path, a registered name given a file, or
+/// two variants of one name throw InvalidParameter("variant") (a command line's check).
+std::vector<std::string> CheckVariantSpecNames(const std::vector<std::string>& specs);
 /// Splits a comma list ("cv,lstm,mine=out/my.json") into specs (empty items refused).
 std::vector<std::string> SplitVariantList(const std::string& comma_list);
 
