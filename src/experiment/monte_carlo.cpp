@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -91,7 +92,9 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
   for (const VariantSpec& v : p.specs) {
     p.variants.push_back(v.name);
     nlohmann::json j = VariantSpecJson(v);
-    if (v.kind != VariantKind::kModelFile) j["model_file"] = nullptr;  // where a built-in's file is differs between machines
+    // Where a built-in network's file is differs between machines (a build tree, an install):
+    // its name in the model search path (docs/prediction.md, "Lookup by name") and its SHA-256.
+    if (v.kind == VariantKind::kNetwork) j["model_file"] = std::filesystem::path(v.model_file).filename().string();
     p.id.variant_specs.push_back(std::move(j));
   }
 
@@ -224,7 +227,6 @@ std::string ResultText(const MonteCarloOptions& o, const PreparedSweep& p, const
     return part.dump(1) + '\n';
   }
   nlohmann::json out = AggregateSweep(p.id, p.scenario_definition, done);
-  for (const VariantSpec& v : p.specs) out["variant_specs"][v.name] = VariantSpecJson(v);  // with the files' paths
   out["provenance"] = provenance;
   out["config"] = p.config;  // rerun: --config <this file> with the same flags
   out["depends_on_wall_clock"] = depends_on_wall_clock;

@@ -33,9 +33,10 @@ struct SweepIdentity {
   std::string models;
   std::string commit;       ///< build that runs the episodes (GetBuildInfo().commit)
   /// Per variant, in `variants` order: {"name", "spec", "kind", "predictor", "model_file",
-  /// "model_sha256"} (VariantSpecJson), model_file null for a built-in network (its file's place
-  /// differs between machines; its SHA-256 identifies it), so that a journal or shard of another
-  /// model file is not resumed or merged.
+  /// "model_sha256"} (VariantSpecJson), model_file of a built-in network as its file name in the
+  /// model search path (its place differs between machines; its SHA-256 identifies it), so that
+  /// a journal or shard of another model file is not resumed or merged. Recorded as the result's
+  /// variant_specs, the same in a merged sweep.
   nlohmann::json variant_specs = nlohmann::json::array();
   std::string config_hash;  ///< Fnv1a64Hex(config.dump())
 

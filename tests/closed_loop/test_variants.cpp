@@ -273,17 +273,21 @@ TEST_CASE("a predictor registered by code runs in a Monte-Carlo sweep in worker 
   o.seed = 3;
   o.duration_s = 2.0;
   o.jobs = 2;  // forked workers inherit the registry
-  o.variants = {"cv", "ca"};
+  o.variants = {"cv", "ca", "lstm"};
   o.result_path = dir / "mc.json";
   const MonteCarloOutcome out = RunMonteCarlo(o);
   REQUIRE(out.ok());
   REQUIRE(out.state == MonteCarloOutcome::State::kComplete);
-  CHECK(out.variants == std::vector<std::string>{"cv", "ca"});
+  CHECK(out.variants == std::vector<std::string>{"cv", "ca", "lstm"});
   const json r = json::parse(Slurp(dir / "mc.json"));
   CHECK(r.at("variant_specs").at("ca").at("kind") == "registered");
   CHECK(r.at("variant_specs").at("cv").at("kind") == "constant-velocity");
   CHECK(r.at("variants").at("ca").at("episodes") == 2);
-  CHECK(r.at("sweep").at("variant_specs").size() == 2);
+  CHECK(r.at("variant_specs").at("ca").at("model_file").is_null());
+  // A built-in network's file by its name in the model search path (the same on every machine).
+  CHECK(r.at("variant_specs").at("lstm").at("model_file") == "lstm-sim.json");
+  CHECK(r.at("variant_specs").at("lstm").at("model_sha256") == Sha256Hex(Slurp(FindModelFile("lstm-sim"))));
+  CHECK(r.at("sweep").at("variant_specs").size() == 3);
   // Each episode's record is the metrics of RunVariant on that family member.
   Scenario base = ResolveScenario("lane-change");
   base.duration_s = 2.0;  // as RunMonteCarlo shortens the family

@@ -71,7 +71,7 @@ def build(args, work, warn):
             md += [f"{len(mc.errors)} episode(s) failed and are left out: " +
                    "; ".join(f"seed {e.seed}: {e.error}" for e in mc.errors[:5]), ""]
         vt = tables.variants_table(f"{scenario}-variants", mc.variants, mc.variant_specs, f"the sweep of {scenario}",
-                                   " (a merged sweep records no path for a built-in network's file: its SHA-256 identifies it)")
+                                   " (a built-in network's file by its name in the model search path)")
         for t in (tables.summary_table(st, "mean", mixed), tables.summary_table(st, "median", mixed),
                   tables.counts_table(st, mixed), tables.paired_table(st, mixed)) + ((vt,) if vt else ()):
             short = t.name[len(scenario) + 1:]

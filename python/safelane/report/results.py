@@ -109,7 +109,7 @@ class MonteCarloFile:
             raise InputError(f"{path}: episode records: expected an array")
         self.variants = list(_field(sweep, "variants", path + ": sweep"))
         # What each variant ran (kind, predictor, model file, SHA-256); absent in files of older
-        # versions. The sweep identity's list lacks a built-in network's file path.
+        # versions.
         self.variant_specs = variant_specs(j.get("variant_specs") or sweep.get("variant_specs"), path)
         self.episodes = []
         for i, r in enumerate(records):
