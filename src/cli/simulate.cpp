@@ -15,6 +15,7 @@
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/experiment/comparison.hpp"
+#include "experiment/variant_json.hpp"
 
 namespace safelane::cli {
 

@@ -12,6 +12,7 @@
 #include "safelane/core/io.hpp"
 #include "safelane/core/statistics.hpp"
 #include "experiment/config_json.hpp"
+#include "experiment/variant_json.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"

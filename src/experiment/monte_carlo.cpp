@@ -17,6 +17,7 @@
 #include "core/provenance_json.hpp"
 #include "experiment/mpi_session.hpp"
 #include "experiment/sweep.hpp"
+#include "experiment/variant_json.hpp"
 #include "experiment/worker_processes.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"

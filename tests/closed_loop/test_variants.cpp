@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "experiment/sweep.hpp"
+#include "experiment/variant_json.hpp"
 #include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/experiment/comparison.hpp"

@@ -174,9 +174,6 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
 /// The same with a parsed spec (no file is checked again).
 VariantRun RunVariant(const Scenario& scenario, const VariantSpec& variant, const ComparisonOptions& options = {});
 
-/// {"name", "spec", "kind", "predictor", "model_file", "model_sha256"} (null where none), as
-/// recorded in summary.json and the Monte-Carlo result files.
-nlohmann::json VariantSpecJson(const VariantSpec& spec);
 
 nlohmann::json MetricsJson(const EpisodeMetrics& m);
 /// forecasts.csv: one row per control step, vehicle and horizon point:
