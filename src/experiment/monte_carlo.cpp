@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -18,6 +19,7 @@
 #include "core/provenance_json.hpp"
 #include "experiment/mpi_session.hpp"
 #include "experiment/sweep.hpp"
+#include "experiment/variant_json.hpp"
 #include "experiment/worker_processes.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
@@ -40,11 +42,7 @@ void MonteCarloOptions::Validate() const {
   if (result_path.empty() && resume) throw InvalidParameter("resume", "needs a result file (the journal is FILE.partial.jsonl)");
   if (result_path.empty() && max_new_episodes > 0)
     throw InvalidParameter("max_new_episodes", "needs a result file (the journal keeps the episodes run)");
-  for (const std::string& v : variants) {
-    const std::vector<std::string> names = VariantNames();
-    if (std::find(names.begin(), names.end(), v) == names.end()) throw InvalidParameter("variants", "unknown variant \"" + v + "\"");
-  }
-  comparison.Validate("comparison");
+  comparison.Validate("comparison");  // the variants' specs are parsed (their files read) by RunMonteCarlo
 }
 
 namespace {
@@ -53,7 +51,8 @@ namespace {
 // variants, the effective configuration, and the identity a journal must match to be resumed.
 struct PreparedSweep {
   Scenario base;
-  std::vector<std::string> variants;
+  std::vector<VariantSpec> specs;
+  std::vector<std::string> variants;  ///< the specs' names
   ShardSpec shard;
   nlohmann::json scenario_definition;
   nlohmann::json config;  ///< {"closed_loop": ...}: recorded, and part of the identity
@@ -85,10 +84,22 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
   PreparedSweep p;
   p.shard = ShardSpec::Parse(o.shard, "shard");
   p.base = ResolveFamily(o);
-  p.variants = o.variants.empty() ? VariantNames() : o.variants;
+  // Every spec parsed and its model file loaded now: a bad spec or file fails before anything is written.
+  try {
+    p.specs = ParseVariantSpecs(o.variants, o.comparison);
+  } catch (const InvalidParameter& e) {
+    if (e.field() != "variant") throw;
+    throw InvalidParameter("variants", std::string(e.what()).substr(e.field().size() + 2));
+  }
   const std::string& models = o.comparison.models;
-  for (const std::string& v : p.variants)
-    if (v != "oracle") MakePredictor(VariantPredictorName(v, models));  // fail now on a missing model
+  for (const VariantSpec& v : p.specs) {
+    p.variants.push_back(v.name);
+    nlohmann::json j = VariantSpecJson(v);
+    // Where a built-in network's file is differs between machines (a build tree, an install):
+    // its name in the model search path (docs/prediction.md, "Lookup by name") and its SHA-256.
+    if (v.kind == VariantKind::kNetwork) j["model_file"] = std::filesystem::path(v.model_file).filename().string();
+    p.id.variant_specs.push_back(std::move(j));
+  }
 
   p.scenario_definition = ScenarioToJson(p.base);
   p.id.scenario = p.base.name;
@@ -106,17 +117,17 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
 }
 
 /// One episode under every variant, as one JSON line.
-std::string RunEpisodeLine(const Scenario& base, int index, long long seed, const std::vector<std::string>& variants,
+std::string RunEpisodeLine(const Scenario& base, int index, long long seed, const std::vector<VariantSpec>& variants,
                            const ComparisonOptions& copt) {
   nlohmann::json line = {{"episode", index}, {"seed", seed + index}, {"variants", nlohmann::json::object()}};
   try {
     const Scenario s = SampleScenario(base, static_cast<std::uint64_t>(seed + index));
     line["sampled"] = SampledParametersJson(s);
-    for (const std::string& v : variants) {
+    for (const VariantSpec& v : variants) {
       const VariantRun run = RunVariant(s, v, copt);
       nlohmann::json m = MetricsJson(run.metrics);
       m["status"] = run.episode.status;
-      line["variants"][v] = m;
+      line["variants"][v.name] = m;
     }
   } catch (const std::exception& e) {
     line["error"] = e.what();
@@ -311,7 +322,7 @@ MonteCarloOutcome RunMonteCarlo(const MonteCarloOptions& o, const std::function<
     if (on_progress) on_progress({p.base.name, done.size(), out.expected, out.new_episodes, todo.size(), elapsed()});
   };
   const int jobs = RunEpisodes(o, todo, mpi,
-                               [&](int i) { return RunEpisodeLine(p.base, i, o.seed, p.variants, o.comparison); }, on_record);
+                               [&](int i) { return RunEpisodeLine(p.base, i, o.seed, p.specs, o.comparison); }, on_record);
   out.processes = mpi.size() > 1 ? mpi.size() : jobs;
   if (mpi.rank() != 0) {
     out.state = MonteCarloOutcome::State::kPeerRank;
