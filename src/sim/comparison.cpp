@@ -127,6 +127,7 @@ void ComparisonOptions::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".models", "expected \"sim\" or \"ngsim\", got \"" + models + "\"");
   controller.Validate(prefix + ".controller");
   detail::RequirePositive(lane_centre_tolerance_m, prefix + ".lane_centre_tolerance_m");
+  oracle.Validate(prefix + ".oracle");
 }
 
 std::string VariantPredictorName(const std::string& variant, const std::string& models) {
@@ -135,11 +136,12 @@ std::string VariantPredictorName(const std::string& variant, const std::string& 
   throw InvalidParameter("variant", "expected one of lstm, nio, cv, oracle; got \"" + variant + "\"");
 }
 
-MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models) {
+MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models,
+                                                        const OracleOptions& oracle) {
   if (variant == "oracle")
-    return [](const EgoObservation& obs) -> std::shared_ptr<const Predictor> {
+    return [oracle](const EgoObservation& obs) -> std::shared_ptr<const Predictor> {
       if (!obs.world) throw std::invalid_argument("the oracle variant needs the episode's world");
-      return std::make_shared<OraclePredictor>(obs.world);
+      return std::make_shared<OraclePredictor>(obs.world, oracle);
     };
   // Load once, now: a missing or corrupt model file is reported before the episode starts.
   std::shared_ptr<const Predictor> p = MakePredictor(VariantPredictorName(variant, models));
@@ -324,7 +326,7 @@ VariantRun RunVariant(const Scenario& scenario, const std::string& variant, cons
   VariantRun run;
   run.variant = variant;
   run.predictor = VariantPredictorName(variant, options.models);
-  MpcController controller(VariantPredictorFactory(variant, options.models), run.predictor, options.controller);
+  MpcController controller(VariantPredictorFactory(variant, options.models, options.oracle), run.predictor, options.controller);
   EpisodeOptions eo = options.episode;
   eo.record = true;
   run.episode = RunEpisode(scenario, controller, eo);

@@ -27,6 +27,7 @@ void OraclePredictor::Rollout(const std::vector<double>& times) const {
       throw std::invalid_argument("OraclePredictor: times must be increasing and not before the world's present");
   }
   TrafficWorld sim = *world_;
+  if (!options_.events_known_before_onset) sim.DropPendingEvents();
   std::map<int, VehicleTrack> tracks;
   for (const AgentState& a : sim.agents()) tracks[a.id] = VehicleTrack{a.id, a.vehicle.geometry, {}};
   for (double target : times) {

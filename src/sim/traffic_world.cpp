@@ -279,6 +279,24 @@ void TrafficWorld::StartLaneChange(AgentState& a, int lane, double duration_s) {
   }
 }
 
+void TrafficWorld::DropPendingEvents() {
+  // Keep the fired and the due events, in their order; the log's indices follow them.
+  std::vector<std::size_t> new_index(events_.size(), events_.size());
+  std::vector<ScriptedEvent> kept_events;
+  std::vector<bool> kept_fired;
+  for (std::size_t k = 0; k < events_.size(); ++k) {
+    if (!fired_[k] && events_[k].time_s > time_s_ + kEventTimeTolerance_s) continue;
+    new_index[k] = kept_events.size();
+    kept_events.push_back(events_[k]);
+    kept_fired.push_back(fired_[k]);
+  }
+  for (EventLogEntry& l : event_log_) l.event_index = new_index[l.event_index];  // logged events were fired: kept
+  for (AgentState& a : agents_)
+    if (a.requested_lane) a.request_event = new_index[a.request_event];
+  events_ = std::move(kept_events);
+  fired_ = std::move(kept_fired);
+}
+
 void TrafficWorld::FireEvents() {
   for (std::size_t k = 0; k < events_.size(); ++k) {
     if (fired_[k] || events_[k].time_s > time_s_ + kEventTimeTolerance_s) continue;

@@ -69,6 +69,7 @@ TEST_CASE("config fields: every member of every configuration struct is visited 
   SAFELANE_CHECK_FIELDS(CvodeOptions);
   SAFELANE_CHECK_FIELDS(EgoPlantOptions);
   SAFELANE_CHECK_FIELDS(EpisodeOptions);
+  SAFELANE_CHECK_FIELDS(OracleOptions);
   SAFELANE_CHECK_FIELDS(ComparisonOptions);
   SAFELANE_CHECK_FIELDS(ArchitectureOptions);
   SAFELANE_CHECK_FIELDS(nn::AdamOptions);

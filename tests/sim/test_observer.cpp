@@ -133,3 +133,60 @@ TEST_CASE("The oracle returns the true future when the ego drives at constant ve
   CHECK_THROWS_AS(oracle.Predict(scene, 7, times), std::invalid_argument);
   CHECK_THROWS_AS(oracle.Predict(scene, 0, {w.time_s() - 1.0}), std::invalid_argument);
 }
+
+TEST_CASE("The oracle that learns of a scripted event at its onset forecasts no braking before it and the truth from it on", "[unit][sim]") {
+  // Base emergency braking: the truck (agent 1) brakes at 5 m/s^2 from t = 15 s until 1 m/s.
+  const Scenario sc = BuiltinScenario("emergency-braking");
+  REQUIRE(sc.events.size() == 1);
+  REQUIRE(sc.events[0].time_s == Approx(15.0));
+  TrafficWorld w = MakeTrafficWorld(sc);
+  OracleOptions at_onset;
+  at_onset.events_known_before_onset = false;
+  const auto truck_speeds = [](const std::vector<VehicleTrack>& tracks, const PredictionScene& scene) {
+    for (std::size_t i = 0; i < scene.agents.size(); ++i)
+      if (scene.agents[i].id == 1) return tracks[i];
+    FAIL("the truck is not observed");
+    return VehicleTrack{};
+  };
+  Observer obs;
+  for (int k = 0; k < 130; ++k) {  // to t = 13 s: the braking is 2 s ahead, inside the 4 s horizon
+    obs.Observe(w);
+    StepWithCvEgo(w);
+  }
+  obs.Observe(w);
+  std::vector<double> times;
+  for (int k = 1; k <= 40; ++k) times.push_back(w.time_s() + k * kDt);
+  {
+    const PredictionScene scene = obs.Scene(w);
+    const VehicleTrack full = truck_speeds(OraclePredictor(&w).PredictAll(scene, times), scene);
+    const VehicleTrack onset = truck_speeds(OraclePredictor(&w, at_onset).PredictAll(scene, times), scene);
+    const double v_now = w.FindAgent(1)->speed_mps;
+    // The full oracle knows the braking: 2 s of it by t = 17 s, 10 m/s less (the truck's IDM
+    // acceleration before it is well under 1 m/s^2: the speed 2 s after differs by under 2 m/s).
+    CHECK(full.trajectory.points().back().speed_mps == Approx(v_now - 5.0 * 2.0).margin(2.0));
+    // The one that learns of it at its onset forecasts the truck's undisturbed driving.
+    CHECK(std::abs(onset.trajectory.points().back().speed_mps - v_now) < 2.0);
+  }
+  // The rollout is a copy: the live world still brakes the truck at 15 s.
+  for (int k = 0; k < 20; ++k) {
+    obs.Observe(w);
+    StepWithCvEgo(w);
+  }
+  obs.Observe(w);
+  REQUIRE(w.time_s() == Approx(15.0));
+  times.clear();
+  for (int k = 1; k <= 40; ++k) times.push_back(w.time_s() + k * kDt);
+  const PredictionScene scene = obs.Scene(w);
+  const VehicleTrack full = truck_speeds(OraclePredictor(&w).PredictAll(scene, times), scene);
+  const VehicleTrack onset = truck_speeds(OraclePredictor(&w, at_onset).PredictAll(scene, times), scene);
+  // At the onset (the event is due in the step that starts now) both know it: the same rollout.
+  double worst = 0.0;
+  for (std::size_t k = 0; k < times.size(); ++k)
+    worst = std::max(worst, std::abs(full.trajectory[k].x_m - onset.trajectory[k].x_m) +
+                                std::abs(full.trajectory[k].speed_mps - onset.trajectory[k].speed_mps));
+  CHECK(worst < 1e-9);  // the same arithmetic
+  CHECK(onset.trajectory[9].speed_mps == Approx(w.FindAgent(1)->speed_mps - 5.0 * 1.0).margin(1e-6));
+  // And the world the predictors read was not changed by them: the truck brakes.
+  StepWithCvEgo(w);
+  CHECK(w.FindAgent(1)->braking);
+}

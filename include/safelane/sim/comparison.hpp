@@ -12,6 +12,7 @@
 
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
+#include "safelane/sim/oracle_predictor.hpp"
 #include "safelane/sim/scenario.hpp"
 #include "safelane/core/fields.hpp"
 
@@ -27,6 +28,9 @@ struct ComparisonOptions {
   MpcControllerOptions controller;
   EpisodeOptions episode;
   double lane_centre_tolerance_m = 0.3;  ///< lane change complete when within this of the target centre
+  /// The "oracle" variant's predictor (OracleOptions::events_known_before_onset false: the
+  /// oracle that learns of a scripted event at its onset, docs/closed-loop.md, "Jerk").
+  OracleOptions oracle;
   void Validate(const std::string& prefix = "comparison") const;
 
   /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
@@ -37,6 +41,7 @@ struct ComparisonOptions {
     v("controller", s.controller);
     v("episode", s.episode);
     v("lane_centre_tolerance_m", s.lane_centre_tolerance_m);
+    v("oracle", s.oracle);
   }
 };
 
@@ -152,8 +157,9 @@ struct VariantRun {
 };
 
 /// The predictor of a variant ("lstm", "nio", "cv", "oracle"); the oracle needs the episode's
-/// world and so is made at its first step.
-MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models);
+/// world and so is made at its first step, with `oracle`.
+MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models,
+                                                        const OracleOptions& oracle = {});
 std::string VariantPredictorName(const std::string& variant, const std::string& models);
 
 /// Runs one episode of `scenario` with the variant's MPC.

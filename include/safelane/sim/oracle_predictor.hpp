@@ -16,12 +16,28 @@
 
 #include "safelane/prediction/predictor.hpp"
 #include "safelane/sim/traffic_world.hpp"
+#include "safelane/core/fields.hpp"
 
 namespace safelane {
 
 struct OracleOptions {
   double step_s = 0.1;  ///< rollout step; the episode's traffic step for an exact replay
+  /// true: the rollout runs every scripted event, so the oracle knows of a brake event before
+  /// it begins (the upper bound). false: a scripted event enters the rollout only once its time
+  /// has come (TrafficWorld::DropPendingEvents): the oracle learns of the truck's braking at its
+  /// onset, and knows everything after it (the drivers' models, the event's level and end). The
+  /// bound on what a predictor that does not anticipate the braking can do (docs/closed-loop.md,
+  /// "Jerk").
+  bool events_known_before_onset = true;
   void Validate(const std::string& prefix = "oracle") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
+  /// written from this list.
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("step_s", s.step_s);
+    v("events_known_before_onset", s.events_known_before_onset);
+  }
 };
 
 class OraclePredictor : public Predictor {

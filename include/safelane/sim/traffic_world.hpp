@@ -136,6 +136,11 @@ class TrafficWorld {
   const AgentState* FindAgent(int id) const;
   const std::vector<ScriptedEvent>& events() const { return events_; }
   const std::vector<EventLogEntry>& event_log() const { return event_log_; }
+  /// Forgets the scripted events whose time has not come (later than time_s()): they will not
+  /// fire. Those due now (which the next Step fires) and those already fired are kept. A copy of
+  /// the world rolled out after this knows of an event only from its onset
+  /// (OracleOptions::events_known_before_onset).
+  void DropPendingEvents();
   const std::vector<Collision>& collisions() const { return collisions_; }
 
   /// Lanes that a footprint of width `width_m` centred at `y_m` occupies (kLaneIntrusion_m rule).
