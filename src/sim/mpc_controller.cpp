@@ -92,6 +92,7 @@ void MpcControllerOptions::Validate(const std::string& prefix) const {
   detail::RequireInRange(abort_safe_distance_fraction, 0.0, 1.0, prefix + ".abort_safe_distance_fraction");
   detail::RequirePositive(abort_check_step_s, prefix + ".abort_check_step_s");
   detail::RequirePositive(max_plausible_speed_mps, prefix + ".max_plausible_speed_mps");
+  detail::RequirePositive(max_plausible_reversal_m, prefix + ".max_plausible_reversal_m");
   detail::RequireInRange(lane_overhang_m, 0.0, 2.0, prefix + ".lane_overhang_m");
   detail::RequirePositive(follow_gap_closing_time_s, prefix + ".follow_gap_closing_time_s");
   detail::RequireInRange(follow_time_margin_s, 0.0, 5.0, prefix + ".follow_time_margin_s");
@@ -177,6 +178,7 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
     const TrajectoryPoint& p0 = near.agents[i].present().state;
     const std::vector<TrajectoryPoint>& pts = out[i].trajectory.points();
     std::string why;
+    double farthest_x_m = p0.x_m;  // max_plausible_reversal_m
     if (pts.size() != times.size()) why = "has " + std::to_string(pts.size()) + " points, expected " + std::to_string(times.size());
     for (std::size_t k = 0; why.empty() && k < pts.size(); ++k) {
       const TrajectoryPoint& p = pts[k];
@@ -188,6 +190,8 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
       else if (std::hypot(p.x_m - p0.x_m, p.y_m - p0.y_m) > options_.max_plausible_speed_mps * lead + 5.0 ||
                std::abs(p.speed_mps) > options_.max_plausible_speed_mps)
         why = "implausible motion at t = " + std::to_string(times[k]) + " s";
+      else if ((farthest_x_m = std::max(farthest_x_m, p.x_m)) - p.x_m > options_.max_plausible_reversal_m)
+        why = "goes back along the road at t = " + std::to_string(times[k]) + " s";
     }
     if (why.empty()) continue;
     if (log.prediction_faults++ == 0) log.prediction_fault = "vehicle " + std::to_string(near.agents[i].id) + ": " + why;

@@ -40,7 +40,7 @@ bool Finite(const VehicleState& s) { return std::isfinite(s.x_m + s.y_m + s.head
 /// A test double of the Predictor interface whose forecasts are broken in a chosen way.
 class BrokenPredictor final : public Predictor {
  public:
-  enum class Kind { kNaN, kTeleport, kWrongTimes, kNoTracks };
+  enum class Kind { kNaN, kTeleport, kWrongTimes, kNoTracks, kReverse };
   explicit BrokenPredictor(Kind k) : kind_(k) {}
   std::string name() const override { return "broken"; }
   VehicleTrack Predict(const PredictionScene& scene, std::size_t i, const std::vector<double>& times) const override {
@@ -50,6 +50,9 @@ class BrokenPredictor final : public Predictor {
       if (kind_ == Kind::kNaN && k == pts.size() / 2) pts[k].y_m = std::numeric_limits<double>::quiet_NaN();
       if (kind_ == Kind::kTeleport && k == 3) pts[k].x_m -= 500.0;  // a vehicle 500 m behind where it was 0.4 s ago
       if (kind_ == Kind::kWrongTimes) pts[k].t_s += 1.0;
+      // 5 m back at 2 s: 2.6 m behind the point before (2.4 m ahead at 24-25 m/s), well within
+      // the speed rule; only max_plausible_reversal_m (1 m) rejects it.
+      if (kind_ == Kind::kReverse && k == 19) pts[k].x_m -= 5.0;
     }
     VehicleTrack out;
     out.id = t.id;
@@ -86,7 +89,7 @@ TEST_CASE("faults: a predictor's non-finite, absurd or missing forecasts are rep
   const LoopOutcome reference = RunWith(std::make_shared<ConstantVelocityPredictor>());
   REQUIRE(reference.episode.termination == "completed");
   for (const auto kind : {BrokenPredictor::Kind::kNaN, BrokenPredictor::Kind::kTeleport, BrokenPredictor::Kind::kWrongTimes,
-                          BrokenPredictor::Kind::kNoTracks}) {
+                          BrokenPredictor::Kind::kNoTracks, BrokenPredictor::Kind::kReverse}) {
     DYNAMIC_SECTION("kind " << static_cast<int>(kind)) {
       const LoopOutcome r = RunWith(std::make_shared<BrokenPredictor>(kind));
       CHECK(r.episode.completed);
@@ -105,6 +108,13 @@ TEST_CASE("faults: a predictor's non-finite, absurd or missing forecasts are rep
       // Replaced by exactly what the cv predictor says, the run is the cv run, bit for bit.
       CHECK(r.log.back().ego.x_m == reference.log.back().ego.x_m);
     }
+  }
+  SECTION("a reversal within max_plausible_reversal_m is kept") {
+    MpcControllerOptions o;
+    o.max_plausible_reversal_m = 3.0;  // the forecast goes 2.6 m back
+    const LoopOutcome r = RunWith(std::make_shared<BrokenPredictor>(BrokenPredictor::Kind::kReverse), o);
+    REQUIRE(r.log.size() == reference.log.size());
+    for (const MpcStepLog& l : r.log) CHECK(l.prediction_faults == 0);
   }
 }
 

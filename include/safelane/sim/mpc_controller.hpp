@@ -73,6 +73,13 @@ struct MpcControllerOptions {
   /// or it moves farther from the present position than this speed times the lead time (plus
   /// 5 m): no road vehicle does. Project choice, above any speed a scenario allows (60 m/s).
   double max_plausible_speed_mps = 80.0;
+  /// A predicted track is also rejected (replaced likewise) when it goes back along the road by
+  /// more than this from the farthest point it has reached, the observed present included: no
+  /// vehicle of the scenarios reverses. NIO-sim's forecasts of a truck braking to 1 m/s went
+  /// back up to 8 m toward the ego (while forecasting positive speeds), and NIO-MPC braked at
+  /// -6 m/s^2 for a vehicle that was about to drive on (docs/closed-loop.md, "Jerk"). Project
+  /// choice: above the few centimetres a network's positions wiggle by at a standstill.
+  double max_plausible_reversal_m = 1.0;
   /// The MPC's lateral bounds follow the decision layer: the ego's lane while it keeps (or waits
   /// to leave) it, source and target lane during a change. Lane changes are the decision
   /// layer's (gap acceptance, abort); without the confinement the MPC may also swerve into a
@@ -112,6 +119,7 @@ struct MpcControllerOptions {
     v("abort_check_step_s", s.abort_check_step_s);
     v("commit_after_crossing", s.commit_after_crossing);
     v("max_plausible_speed_mps", s.max_plausible_speed_mps);
+    v("max_plausible_reversal_m", s.max_plausible_reversal_m);
     v("confine_to_lanes", s.confine_to_lanes);
     v("lane_overhang_m", s.lane_overhang_m);
     v("follow_leader", s.follow_leader);
