@@ -146,6 +146,7 @@ class MpcProblem {
       : model_(model), s_(s), N_(s.horizon_steps), n_obs_(n_obstacles) {
     CheckPlanarEquivariance();
     rate_on_ = std::isfinite(s.max_steering_rate_radps);
+    accel_rate_on_ = std::isfinite(s.max_accel_rate_mps3);
     lat_on_ = std::isfinite(s.max_lateral_accel_mps2);
     soft_ = s.safety.soft;
     gipps_ = s.safety.kind == MpcSafetyOptions::Kind::kGipps;
@@ -156,7 +157,8 @@ class MpcProblem {
     n_ = n_base_ + (soft_ ? n_safety_ : 0);
     row_dyn_ = kNx;
     row_rate_ = row_dyn_ + N_ * kNx;
-    row_lat_ = row_rate_ + (rate_on_ ? N_ : 0);
+    row_accel_rate_ = row_rate_ + (rate_on_ ? N_ : 0);
+    row_lat_ = row_accel_rate_ + (accel_rate_on_ ? N_ : 0);
     row_safe_ = row_lat_ + (lat_on_ ? N_ - 1 : 0);
     m_ = row_safe_ + n_safety_;
     obstacles_.resize(n_obs_);
@@ -268,6 +270,10 @@ class MpcProblem {
     for (int k = 0; k < (rate_on_ ? N_ : 0); ++k) {
       gl[row_rate_ + k] = -s_.max_steering_rate_radps * s_.step_s;
       gu[row_rate_ + k] = s_.max_steering_rate_radps * s_.step_s;
+    }
+    for (int k = 0; k < (accel_rate_on_ ? N_ : 0); ++k) {
+      gl[row_accel_rate_ + k] = -s_.max_accel_rate_mps3 * s_.step_s;
+      gu[row_accel_rate_ + k] = s_.max_accel_rate_mps3 * s_.step_s;
     }
     for (int k = 0; k < (lat_on_ ? N_ - 1 : 0); ++k) {
       gl[row_lat_ + k] = -s_.max_lateral_accel_mps2;
@@ -399,6 +405,9 @@ class MpcProblem {
     if (rate_on_)
       for (int k = 0; k < N_; ++k)
         g[row_rate_ + k] = w[InputIndex(k, kSteer)] - (k == 0 ? u_prev_(0) : w[InputIndex(k - 1, kSteer)]);
+    if (accel_rate_on_)
+      for (int k = 0; k < N_; ++k)
+        g[row_accel_rate_ + k] = w[InputIndex(k, kAccel)] - (k == 0 ? u_prev_(1) : w[InputIndex(k - 1, kAccel)]);
     if (lat_on_)
       for (int k = 1; k < N_; ++k) g[row_lat_ + k - 1] = lat_val_[k];
     for (int k = 1; k <= N_; ++k)
@@ -419,6 +428,11 @@ class MpcProblem {
         for (int r = 0; r < kNr; ++r) v[e++] = -phi_grad_[k](i, r);
       }
     if (rate_on_)
+      for (int k = 0; k < N_; ++k) {
+        v[e++] = 1.0;
+        if (k > 0) v[e++] = -1.0;
+      }
+    if (accel_rate_on_)
       for (int k = 0; k < N_; ++k) {
         v[e++] = 1.0;
         if (k > 0) v[e++] = -1.0;
@@ -518,6 +532,8 @@ class MpcProblem {
         out[row_dyn_ + k * kNx + i] = prev[row_dyn_ + std::min(k + 1, N_ - 1) * kNx + i];
     if (rate_on_)
       for (int k = 0; k < N_; ++k) out[row_rate_ + k] = prev[row_rate_ + std::min(k + 1, N_ - 1)];
+    if (accel_rate_on_)
+      for (int k = 0; k < N_; ++k) out[row_accel_rate_ + k] = prev[row_accel_rate_ + std::min(k + 1, N_ - 1)];
     if (lat_on_)
       for (int k = 0; k < N_ - 1; ++k) out[row_lat_ + k] = prev[row_lat_ + std::min(k + 1, N_ - 2)];
     ShiftSafetyBlock(prev + row_safe_, out + row_safe_);
@@ -768,6 +784,11 @@ class MpcProblem {
         AddJac(row_rate_ + k, InputIndex(k, kSteer));
         if (k > 0) AddJac(row_rate_ + k, InputIndex(k - 1, kSteer));
       }
+    if (accel_rate_on_)
+      for (int k = 0; k < N_; ++k) {
+        AddJac(row_accel_rate_ + k, InputIndex(k, kAccel));
+        if (k > 0) AddJac(row_accel_rate_ + k, InputIndex(k - 1, kAccel));
+      }
     if (lat_on_)
       for (int k = 1; k < N_; ++k)
         for (int r = 0; r < kNr; ++r) AddJac(row_lat_ + k - 1, k * kL + ReducedLocal(r));
@@ -880,10 +901,10 @@ class MpcProblem {
   MpcSettings s_;
   int N_;
   int n_obs_;
-  bool rate_on_ = false, lat_on_ = false, soft_ = true, gipps_ = true;
+  bool rate_on_ = false, accel_rate_on_ = false, lat_on_ = false, soft_ = true, gipps_ = true;
   int p_ = 2;
   int n_safety_ = 0, n_base_ = 0, n_ = 0, m_ = 0;
-  int row_dyn_ = 0, row_rate_ = 0, row_lat_ = 0, row_safe_ = 0;
+  int row_dyn_ = 0, row_rate_ = 0, row_accel_rate_ = 0, row_lat_ = 0, row_safe_ = 0;
 
   double t0_ = 0.0;
   State x_init_;

@@ -87,6 +87,7 @@ void MpcSettings::Validate(const std::string& prefix) const {
   weights.Validate(prefix + ".weights");
   detail::RequireInRange(max_steering_rad, 1e-3, 1.5, prefix + ".max_steering_rad");
   if (!(max_steering_rate_radps > 0.0)) throw InvalidParameter(prefix + ".max_steering_rate_radps", "must be > 0 (inf = off)");
+  if (!(max_accel_rate_mps3 > 0.0)) throw InvalidParameter(prefix + ".max_accel_rate_mps3", "must be > 0 (inf = off)");
   detail::RequireFinite(min_accel_mps2, prefix + ".min_accel_mps2");
   detail::RequireFinite(max_accel_mps2, prefix + ".max_accel_mps2");
   if (!(min_accel_mps2 < max_accel_mps2)) throw InvalidParameter(prefix + ".min_accel_mps2", "must be < max_accel_mps2");

@@ -136,6 +136,7 @@ struct Fixture {
 MpcSettings AllConstraintsOn(MpcSettings s, int horizon) {
   s.horizon_steps = horizon;
   s.max_steering_rate_radps = 0.4;
+  s.max_accel_rate_mps3 = 10.0;
   s.max_lateral_accel_mps2 = 4.0;
   s.weights.terminal_factor = 1.0;
   return s;

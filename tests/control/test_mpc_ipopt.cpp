@@ -138,6 +138,35 @@ TEST_CASE("Ipopt's second-order derivative checker finds no error (and catches a
   }
 }
 
+TEST_CASE("default problem: max_accel_rate_mps3 bounds every change of the acceleration command", "[integration][control]") {
+  // The previous command brakes at 3 m/s^2; the plan wants to return toward 0. Unbounded, the
+  // first input changes by more than 0.1 m/s^2 (1 m/s^3 over the 0.1 s step); bounded at
+  // 1 m/s^3, no step of the plan does, the first one counted from the previous command.
+  MpcScenario sc = DefaultScenarioUntimed();
+  sc.u_prev.accel_mps2 = -3.0;
+  constexpr double kRate_mps3 = 1.0;
+  const auto largest_change = [&](const MpcSolution& sol) {
+    double worst = 0.0;
+    for (int k = 0; k < sol.inputs.rows(); ++k)
+      worst = std::max(worst, std::abs(sol.inputs(k, 1) - (k == 0 ? sc.u_prev.accel_mps2 : sol.inputs(k - 1, 1))));
+    return worst;
+  };
+  const MpcSolution free = MakeMpc(sc)->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  REQUIRE(IsSolved(free.stats.status));
+  CHECK(largest_change(free) > 2.0 * kRate_mps3 * sc.settings.step_s);
+  MpcSettings s = sc.settings;
+  s.max_accel_rate_mps3 = kRate_mps3;
+  const MpcSolution bounded = MakeMpc(sc, s)->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  REQUIRE(IsSolved(bounded.stats.status));
+  CHECK(bounded.stats.max_constraint_violation < kConstraintTolerance);
+  CHECK(largest_change(bounded) <= kRate_mps3 * s.step_s + kConstraintTolerance);
+  // It binds at the first step: the command rises from -3 by the full 0.1 m/s^2.
+  CHECK(bounded.inputs(0, 1) == Approx(sc.u_prev.accel_mps2 + kRate_mps3 * s.step_s).margin(1e-4));
+  MpcSettings bad = sc.settings;
+  bad.max_accel_rate_mps3 = 0.0;
+  CHECK_THROWS_AS(bad.Validate(), InvalidParameter);
+}
+
 TEST_CASE("default problem: a solved plan satisfies every constraint and bound", "[integration][control]") {
   const MpcScenario sc = DefaultScenarioUntimed();
   auto mpc = MakeMpc(sc);

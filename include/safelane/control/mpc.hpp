@@ -267,6 +267,9 @@ struct MpcSettings {
   MpcWeights weights;
   double max_steering_rad = 0.5;          ///< |delta| bound
   double max_steering_rate_radps = kMpcInfinity;  ///< |delta_k - delta_{k-1}| <= rate dt; inf = off
+  /// |a_k - a_{k-1}| <= rate dt, k = 0..N-1 with a_{-1} the applied command (a bound on the jerk
+  /// of the acceleration command); inf = off.
+  double max_accel_rate_mps3 = kMpcInfinity;
   double min_accel_mps2 = -6.0;           ///< a lower bound
   double max_accel_mps2 = 2.0;            ///< a upper bound
   double min_y_m = -kMpcInfinity;         ///< lower bound on the ego centre's Y (road edge + half width)
@@ -306,6 +309,7 @@ struct MpcSettings {
     v("weights", s.weights);
     v("max_steering_rad", s.max_steering_rad);
     v("max_steering_rate_radps", s.max_steering_rate_radps);
+    v("max_accel_rate_mps3", s.max_accel_rate_mps3);
     v("min_accel_mps2", s.min_accel_mps2);
     v("max_accel_mps2", s.max_accel_mps2);
     v("min_y_m", s.min_y_m);
