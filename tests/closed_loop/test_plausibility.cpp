@@ -134,3 +134,32 @@ TEST_CASE("plausibility over the emergency-braking family: smooth commands, no L
     }
   }
 }
+
+TEST_CASE("a car following with the time margin meets the leader's braking onset without a braking jump (member 31, CV-MPC)", "[integration][closed_loop]") {
+  // At the Gipps distance itself (follow_time_margin_s 0) the keep-behind constraint binds the
+  // moment the truck's forecast speed drops: CV-MPC's command fell from 0 to -3.1 m/s^2 in one
+  // step at the onset (27 m/s^3). With the default margin the gap has room for the first
+  // tenths of a second of the truck's braking, and the command ramps.
+  const Scenario s = SampleScenario(BuiltinScenario("emergency-braking"), 31);
+  REQUIRE(s.events.size() == 1);
+  const double onset_s = s.events[0].time_s;
+  const auto onset_jerk = [&](double margin_s) {
+    ComparisonOptions o;
+    o.controller.follow_time_margin_s = margin_s;
+    const VariantRun run = RunVariant(s, "cv", o);
+    double worst = 0.0;
+    for (std::size_t k = 1; k < run.steps.size(); ++k)
+      if (run.steps[k].t_s >= onset_s && run.steps[k].t_s < onset_s + 1.0)
+        worst = std::max(worst, std::abs(run.steps[k].command.accel_mps2 - run.steps[k - 1].command.accel_mps2) / s.time_step_s);
+    return std::make_pair(worst, run.metrics);
+  };
+  const auto [at_safe_distance, m0] = onset_jerk(0.0);
+  const auto [with_margin, m] = onset_jerk(MpcControllerOptions{}.follow_time_margin_s);
+  INFO("largest jerk in the second after the onset: " << at_safe_distance << " -> " << with_margin << " m/s^3");
+  CHECK(at_safe_distance > 15.0);
+  CHECK(with_margin < 0.5 * at_safe_distance);
+  // Not bought with risk: the margin keeps more distance.
+  CHECK(m.min_thw_s > m0.min_thw_s);
+  CHECK(m.max_rai_gap <= m0.max_rai_gap);
+  CHECK_FALSE(m.collision);
+}

@@ -102,8 +102,14 @@ struct MpcControllerOptions {
   /// leader's speed (project choice: a gap error closed in about T).
   double follow_gap_closing_time_s = 5.0;
   /// h of FollowingSpeed: the gap aimed at is the Gipps distance plus h times the ego's speed
-  /// (0: the safe distance itself, which the MPC's constraint keeps anyway; project choice).
-  double follow_time_margin_s = 0.0;
+  /// (project choice). At h = 0, the safe distance itself, a follower rests where its keep-behind
+  /// constraint binds: the moment the leader's forecast speed drops at a braking onset the
+  /// constraint is violated and the command jumps (CV-MPC 0 to -3.1 m/s^2 in one step, LSTM-MPC
+  /// to -6): the RMS jerk of LSTM-, NIO- and CV-MPC in the emergency-braking family was 1.9-2.0x
+  /// the oracle's. With 0.6 s the gap has room for the first tenths of a second of the braking,
+  /// the command ramps, and the jerk is 1.3x the oracle's, with more distance kept
+  /// (docs/closed-loop.md, "Jerk").
+  double follow_time_margin_s = 0.6;
   void Validate(const std::string& prefix = "mpc_controller") const;
 
   /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
