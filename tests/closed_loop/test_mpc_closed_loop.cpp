@@ -163,6 +163,9 @@ TEST_CASE("a change aborted while the car moves toward the target lane keeps a f
   const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 19);
   ComparisonOptions o = Options();
   o.models = "sim";  // the Monte-Carlo runs' networks (also shipped)
+  // The following gap of the episode recorded above (with the default 0.6 s margin the car
+  // follows farther back and the change is not aborted).
+  o.controller.follow_time_margin_s = 0.0;
   const VariantRun run = RunVariant(s, "lstm", o);
   CHECK_FALSE(run.metrics.collision);
   CHECK(std::count_if(run.steps.begin(), run.steps.end(), [](const StepRecord& r) { return r.decision == "aborted"; }) >= 1);

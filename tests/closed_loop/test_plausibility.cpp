@@ -40,6 +40,9 @@ TEST_CASE("a lane change past the marking is completed, not undone (base lane ch
   // until the change completed; committed, it brakes behind the target-lane leader instead.
   const Scenario s = BuiltinScenario("lane-change");
   ComparisonOptions o;
+  // The following gap of the episode described (with the default 0.6 s margin NIO-MPC follows
+  // farther back and the change is not undone even without the rule).
+  o.controller.follow_time_margin_s = 0.0;
   const VariantRun committed = RunVariant(s, "nio", o);
   CHECK_FALSE(ReturnedAfterCrossing(committed, s.ego.lane, s.ego.target_lane));
   CHECK(committed.metrics.lane_change_reversals == 0);
