@@ -135,7 +135,7 @@ TEST_CASE("The oracle returns the true future when the ego drives at constant ve
 }
 
 TEST_CASE("The oracle that learns of a scripted event at its onset forecasts no braking before it and the truth from it on", "[unit][sim]") {
-  // Base emergency braking: the truck (agent 1) brakes at 5 m/s^2 from t = 15 s until 1 m/s.
+  // Base emergency braking: the truck (id 1) brakes at 5 m/s^2 from t = 15 s until 1 m/s.
   const Scenario sc = BuiltinScenario("emergency-braking");
   REQUIRE(sc.events.size() == 1);
   REQUIRE(sc.events[0].time_s == Approx(15.0));
