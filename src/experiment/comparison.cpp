@@ -125,6 +125,7 @@ void ComparisonOptions::Validate(const std::string& prefix) const {
     throw InvalidParameter(prefix + ".models", "expected \"sim\" or \"ngsim\", got \"" + models + "\"");
   controller.Validate(prefix + ".controller");
   detail::RequirePositive(lane_centre_tolerance_m, prefix + ".lane_centre_tolerance_m");
+  oracle.Validate(prefix + ".oracle");
 }
 
 std::string VariantPredictorName(const std::string& variant, const std::string& models) {
@@ -133,9 +134,11 @@ std::string VariantPredictorName(const std::string& variant, const std::string& 
   return ParseVariantSpec(variant, o).predictor;
 }
 
-MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models) {
+MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models,
+                                                        const OracleOptions& oracle) {
   ComparisonOptions o;
   o.models = models;
+  o.oracle = oracle;
   return MakeVariantPredictorFactory(ParseVariantSpec(variant, o), o);
 }
 

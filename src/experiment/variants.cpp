@@ -48,10 +48,11 @@ struct Registry {
     }
     variants.push_back({"cv", VariantKind::kConstantVelocity,
                         [](const ComparisonOptions&) { return Fixed(MakePredictor("cv")); }});
-    variants.push_back({"oracle", VariantKind::kOracle, [](const ComparisonOptions&) -> MpcController::PredictorFactory {
-                          return [](const EgoObservation& obs) -> std::shared_ptr<const Predictor> {
+    variants.push_back({"oracle", VariantKind::kOracle, [](const ComparisonOptions& options) -> MpcController::PredictorFactory {
+                          const OracleOptions oracle = options.oracle;
+                          return [oracle](const EgoObservation& obs) -> std::shared_ptr<const Predictor> {
                             if (!obs.world) throw std::invalid_argument("the oracle variant needs the episode's world");
-                            return std::make_shared<OraclePredictor>(obs.world);
+                            return std::make_shared<OraclePredictor>(obs.world, oracle);
                           };
                         }});
   }

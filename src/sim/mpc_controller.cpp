@@ -86,6 +86,7 @@ void MpcControllerOptions::Validate(const std::string& prefix) const {
   planner.Validate(prefix + ".planner");
   detail::RequirePositive(obstacle_range_m, prefix + ".obstacle_range_m");
   detail::RequirePositive(max_plausible_speed_mps, prefix + ".max_plausible_speed_mps");
+  detail::RequirePositive(max_plausible_reversal_m, prefix + ".max_plausible_reversal_m");
   decision.Validate(prefix);  // the decision's fields are in this section
 }
 
@@ -147,6 +148,7 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
     const TrajectoryPoint& p0 = near.agents[i].present().state;
     const std::vector<TrajectoryPoint>& pts = out[i].trajectory.points();
     std::string why;
+    double farthest_x_m = p0.x_m;  // max_plausible_reversal_m
     if (pts.size() != times.size()) why = "has " + std::to_string(pts.size()) + " points, expected " + std::to_string(times.size());
     for (std::size_t k = 0; why.empty() && k < pts.size(); ++k) {
       const TrajectoryPoint& p = pts[k];
@@ -158,6 +160,8 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
       else if (std::hypot(p.x_m - p0.x_m, p.y_m - p0.y_m) > options_.max_plausible_speed_mps * lead + 5.0 ||
                std::abs(p.speed_mps) > options_.max_plausible_speed_mps)
         why = "implausible motion at t = " + std::to_string(times[k]) + " s";
+      else if ((farthest_x_m = std::max(farthest_x_m, p.x_m)) - p.x_m > options_.max_plausible_reversal_m)
+        why = "goes back along the road at t = " + std::to_string(times[k]) + " s";
     }
     if (why.empty()) continue;
     if (log.prediction_faults++ == 0) log.prediction_fault = "vehicle " + std::to_string(near.agents[i].id) + ": " + why;

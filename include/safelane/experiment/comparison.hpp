@@ -12,6 +12,7 @@
 
 #include "safelane/sim/episode.hpp"
 #include "safelane/sim/mpc_controller.hpp"
+#include "safelane/sim/oracle_predictor.hpp"
 #include "safelane/traffic/scenario.hpp"
 #include "safelane/core/fields.hpp"
 #include "safelane/experiment/variants.hpp"
@@ -25,6 +26,9 @@ struct ComparisonOptions {
   MpcControllerOptions controller;
   EpisodeOptions episode;
   double lane_centre_tolerance_m = 0.3;  ///< lane change complete when within this of the target centre
+  /// The "oracle" variant's predictor (OracleOptions::events_known_before_onset false: the
+  /// oracle that learns of a scripted event at its onset, docs/closed-loop.md, "Jerk").
+  OracleOptions oracle;
   void Validate(const std::string& prefix = "comparison") const;
 
   /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
@@ -35,6 +39,7 @@ struct ComparisonOptions {
     v("controller", s.controller);
     v("episode", s.episode);
     v("lane_centre_tolerance_m", s.lane_centre_tolerance_m);
+    v("oracle", s.oracle);
   }
 };
 
@@ -151,8 +156,9 @@ struct VariantRun {
 };
 
 /// The predictor of a variant spec (ParseVariantSpec with `models`): the oracle needs the
-/// episode's world and so is made at its first step.
-MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models);
+/// episode's world and so is made at its first step, with `oracle`.
+MpcController::PredictorFactory VariantPredictorFactory(const std::string& variant, const std::string& models,
+                                                        const OracleOptions& oracle = {});
 /// The predictor's name of a variant spec: "lstm-sim" for "lstm" with models "sim", the model's
 /// name for NAME=MODEL_FILE, else the variant's name. Throws InvalidParameter("variant") if unknown.
 std::string VariantPredictorName(const std::string& variant, const std::string& models);

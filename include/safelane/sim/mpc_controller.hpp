@@ -57,6 +57,13 @@ struct MpcControllerOptions {
   /// or it moves farther from the present position than this speed times the lead time (plus
   /// 5 m): no road vehicle does. Project choice, above any speed a scenario allows (60 m/s).
   double max_plausible_speed_mps = 80.0;
+  /// A predicted track is also rejected (replaced likewise) when it goes back along the road by
+  /// more than this from the farthest point it has reached, the observed present included: no
+  /// vehicle of the scenarios reverses. NIO-sim's forecasts of a truck braking to 1 m/s went
+  /// back up to 8 m toward the ego (while forecasting positive speeds), and NIO-MPC braked at
+  /// -6 m/s^2 for a vehicle that was about to drive on (docs/closed-loop.md, "Jerk"). Project
+  /// choice: above the few centimetres a network's positions wiggle by at a standstill.
+  double max_plausible_reversal_m = 1.0;
   /// The decision layer's rules (gap acceptance, abort, point of no return, corridor, car
   /// following: safelane/planning/lane_change_decision.hpp); in files, fields of this section.
   LaneChangeDecisionOptions decision;
@@ -71,6 +78,7 @@ struct MpcControllerOptions {
     v("planner", s.planner);
     v("obstacle_range_m", s.obstacle_range_m);
     v("max_plausible_speed_mps", s.max_plausible_speed_mps);
+    v("max_plausible_reversal_m", s.max_plausible_reversal_m);
     LaneChangeDecisionOptions::VisitFields(v, s.decision);
   }
 };
