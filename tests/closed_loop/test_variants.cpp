@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "experiment/metrics_json.hpp"
 #include "experiment/sweep.hpp"
 #include "experiment/variant_json.hpp"
 #include "safelane/core/checksum.hpp"
