@@ -17,6 +17,7 @@ option(SAFELANE_BUILD_EXAMPLES "Build the examples" ON)
 option(SAFELANE_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(SAFELANE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SAFELANE_FUZZ "Build the libFuzzer harnesses (clang only; instruments the whole tree, tests/fuzz)" OFF)
+option(SAFELANE_PYTHON "Build the Python package's compiled module safelane._core (pybind11, docs/python.md)" ON)
 option(SAFELANE_NATIVE "Compile for the build machine's CPU (-march=native)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -28,6 +29,11 @@ include(cmake/SafelaneDependencies.cmake)
 include(cmake/SafelaneModule.cmake)
 
 add_subdirectory(src)
+# Not in the sanitizer and fuzzing builds: an instrumented module would need the sanitizer
+# runtime preloaded into the interpreter.
+if(SAFELANE_PYTHON AND NOT SAFELANE_SANITIZE AND NOT SAFELANE_FUZZ)
+  add_subdirectory(python)
+endif()
 
 if(SAFELANE_BUILD_TESTS)
   enable_testing()

@@ -3,21 +3,16 @@
 // summary.json, and for several runs a combined summary.json and a comparison table.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
-#include "experiment/metrics_json.hpp"
-#include "traffic/scenario_json.hpp"
 #include "cli/commands.hpp"
 #include "cli/common_options.hpp"
 #include "safelane/core/error.hpp"
-#include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
 #include "safelane/experiment/comparison.hpp"
-#include "experiment/variant_json.hpp"
+#include "safelane/experiment/simulation.hpp"
 
 namespace safelane::cli {
 
@@ -40,94 +35,37 @@ std::string Fmt(double v, const char* f = "%.3f") {
   return b;
 }
 
-// --out as one folder name, whatever its spelling ("results/", "./results").
-std::filesystem::path OutputFolder(const std::string& path) {
-  std::filesystem::path out = std::filesystem::path(path).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();  // a trailing slash
-  return out;
-}
-
-// An --out that exists and is not an earlier simulate result is refused (exit 2, a CLI
-// validator): it would be replaced whole at the end of the run. Empty: it may be replaced.
-std::string NotReplaceableOutput(const std::string& path) {
-  namespace fs = std::filesystem;
-  const fs::path out = OutputFolder(path);
-  std::error_code ec;
-  if (!fs::exists(out, ec) || (fs::is_directory(out, ec) && fs::is_empty(out, ec))) return {};
-  if (fs::is_regular_file(out / "summary.json", ec)) {
-    std::ifstream in(out / "summary.json");
-    const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (j.is_object() && j.contains("scenarios") && j.contains("provenance")) return {};
-  }
-  return "'" + path + "' exists and is not a simulate result folder (the run replaces --out whole): choose a new folder or remove it";
-}
-
 int RunSimulate(const SimulateOptions& o) {
   if (o.config) o.config->Check();
-  std::vector<std::string> scenarios =
-      o.scenario == "all" ? BuiltinScenarioNames() : std::vector<std::string>{o.scenario};
-  ComparisonOptions copt = o.comparison;
-  copt.Validate();
-  // Every spec parsed and every model file read before anything runs or is written.
-  const std::vector<VariantSpec> specs = ParseVariantSpecs(SplitVariantList(o.variant), copt);
-  std::vector<std::string> variants;
-  for (const VariantSpec& v : specs) variants.push_back(v.name);
+  SimulationOptions sopt;
+  sopt.variants = SplitVariantList(o.variant);
+  sopt.out_dir = o.out_dir;
+  sopt.seed = o.seed;
+  sopt.comparison = o.comparison;
+  sopt.comparison.Validate();
   // Resolve every scenario before running anything: a bad file stops the run before any output.
-  std::vector<Scenario> resolved;
-  for (const std::string& name : scenarios) {
-    Scenario s = ResolveScenario(name);
-    if (o.seed >= 0) s = SampleScenario(s, static_cast<std::uint64_t>(o.seed));
-    resolved.push_back(std::move(s));
-  }
-  // Atomic output: everything is written into <out>.partial and renamed to <out> when the run
-  // is complete, so a stopped or failed run leaves no folder that looks complete. An existing
-  // <out> is replaced whole only when it is an earlier simulate result (NotReplaceableOutput,
-  // checked when the command line is parsed): rerunning one variant into it no longer leaves
-  // the old variants' folders beside the new one, and a folder of the user's is never removed.
-  const std::filesystem::path out = OutputFolder(o.out_dir);
-  const std::filesystem::path staging = out.string() + ".partial";
-  std::filesystem::remove_all(staging);
-  const std::string dir = staging.string();
-  nlohmann::json summary = {{"scenarios", nlohmann::json::object()}};
+  std::vector<Scenario> scenarios;
+  for (const std::string& name : o.scenario == "all" ? BuiltinScenarioNames() : std::vector<std::string>{o.scenario})
+    scenarios.push_back(ResolveScenario(name));
   const bool tty = ShowProgress(o.quiet);
-  for (const Scenario& s : resolved) {
-    for (const VariantSpec& spec : specs) {
-      const std::string& v = spec.name;
-      if (tty) std::cerr << "\rsimulating " << s.name << " / " << v << "-mpc ...            " << std::flush;
-      const VariantRun run = RunVariant(s, spec, copt);
-      WriteVariantOutputs(dir + "/" + s.name + "/" + v, s, run, copt);
-      nlohmann::json m = MetricsJson(run.metrics);
-      m["predictor"] = run.predictor;
-      m["variant_spec"] = VariantSpecJson(spec);
-      m["status"] = run.episode.status;
-      summary["scenarios"][s.name][v] = m;
-      if (o.verbose) {
-        if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
-        std::fprintf(stderr, "%s / %s-mpc: %s, %.1f s simulated in %.1f s wall, %d fallbacks, %d unsolved, %d aborts\n",
-                     s.name.c_str(), v.c_str(), run.episode.status.c_str(), run.episode.simulated_s,
-                     run.episode.wall_s, run.metrics.fallbacks, run.metrics.unsolved, run.metrics.lane_change_aborts);
-        for (const EventLogEntry& e : run.episode.events)
-          std::fprintf(stderr, "  t = %6.2f s  event %zu: %s\n", e.time_s, e.event_index, e.what.c_str());
-      }
-    }
-  }
+  const auto on_start = [&](const Scenario& s, const VariantSpec& spec) {
+    if (tty) std::cerr << "\rsimulating " << s.name << " / " << spec.name << "-mpc ...            " << std::flush;
+  };
+  const auto on_run = [&](const Scenario& s, const VariantRun& run) {
+    if (!o.verbose) return;
+    if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
+    std::fprintf(stderr, "%s / %s-mpc: %s, %.1f s simulated in %.1f s wall, %d fallbacks, %d unsolved, %d aborts\n",
+                 s.name.c_str(), run.variant.c_str(), run.episode.status.c_str(), run.episode.simulated_s,
+                 run.episode.wall_s, run.metrics.fallbacks, run.metrics.unsolved, run.metrics.lane_change_aborts);
+    for (const EventLogEntry& e : run.episode.events)
+      std::fprintf(stderr, "  t = %6.2f s  event %zu: %s\n", e.time_s, e.event_index, e.what.c_str());
+  };
+  const SimulationResult result = RunSimulation(scenarios, sopt, on_start, on_run);
   if (tty) std::cerr << "\r" << std::string(60, ' ') << "\r";
-  // The base scenario: member and seed null; a family member: its index and seed (the same).
-  const nlohmann::json member = o.seed >= 0 ? nlohmann::json(o.seed) : nlohmann::json(nullptr);
-  nlohmann::json variant_specs = nlohmann::json::object();  // kind, model file and its SHA-256 of each
-  for (const VariantSpec& v : specs) variant_specs[v.name] = VariantSpecJson(v);
-  summary["settings"] = {{"models", copt.models}, {"member", member}, {"seed", member}, {"variants", variants},
-                         {"variant_specs", variant_specs}};
-  // The effective configuration: `safelane simulate --config <out>/summary.json` with the same
-  // --scenario and --seed reruns this.
-  summary["config"] = {{"closed_loop", ConfigToJson(copt)}};
-  summary["scenario_definitions"] = nlohmann::json::object();
-  for (const Scenario& s : resolved) summary["scenario_definitions"][s.name] = ScenarioToJson(s);
-  summary["provenance"] = ProvenanceJson();
-  std::filesystem::create_directories(dir);
-  WriteFileAtomically(dir + "/summary.json", [&](std::ostream& os) { os << summary.dump(2) << '\n'; });
-  std::filesystem::remove_all(out);  // an earlier result (NotReplaceableOutput), or nothing
-  std::filesystem::rename(staging, out);
+  const nlohmann::json summary = nlohmann::json::parse(result.summary_text);
+  const std::vector<Scenario>& resolved = result.scenarios;
+  std::vector<std::string> variants;
+  for (const VariantSpec& v : result.specs) variants.push_back(v.name);
   if (o.quiet) return kExitOk;
   std::printf("%-18s %-7s %-9s %8s %8s %9s %9s %9s %9s %9s %9s %5s\n", "scenario", "variant", "collision",
               "maxRAI", "meanRAI", "min gap", "min TTC", "max dec", "rms jerk", "solve med", "solve p99", "fallb");
@@ -175,7 +113,7 @@ static const SubcommandRegistrar kSimulate("simulate", [](CLI::App& app, Runner&
   sub->add_option("--variant", opts->variant, VariantOptionHelp())->check(kVariantList)->capture_default_str();
   sub->add_option("--out", opts->out_dir, "Output folder: <out>/<scenario>/<variant>/ and <out>/summary.json")
       ->check(kWritableDir)
-      ->check(CLI::Validator(NotReplaceableOutput, "FOLDER (new, or an earlier simulate result)", "ReplaceableOutput"))
+      ->check(CLI::Validator(SimulationOutputProblem, "FOLDER (new, or an earlier simulate result)", "ReplaceableOutput"))
       ->capture_default_str();
   sub->add_option("--models", opts->comparison.models, "Networks for lstm/nio: sim (lstm-sim, nio-sim) or ngsim")
       ->check(CLI::IsMember({"sim", "ngsim"}))

@@ -264,9 +264,9 @@ nlohmann::json ExecutionJson(int jobs, const MpiSession& mpi, const ShardSpec& s
 
 // The records as a result file (a shard's partial result, or the aggregated sweep) and as CSV;
 // the journal goes once both are written.
-void WriteSweepFiles(const std::string& json_path, const std::string& text, const std::vector<std::string>& variants,
-                     const std::map<int, nlohmann::json>& done, std::optional<SweepJournal>& journal) {
-  WriteFileAtomically(EpisodeRecordsCsvPath(json_path), [&](std::ostream& os) { os << EpisodeRecordsCsv(variants, done); });
+void WriteSweepFiles(const std::string& json_path, const std::string& text, const std::string& csv,
+                     std::optional<SweepJournal>& journal) {
+  WriteFileAtomically(EpisodeRecordsCsvPath(json_path), [&](std::ostream& os) { os << csv; });
   WriteFileAtomically(json_path, [&](std::ostream& os) { os << text; });
   if (journal) journal->Remove();
 }
@@ -341,8 +341,9 @@ MonteCarloOutcome RunMonteCarlo(const MonteCarloOptions& o, const std::function<
     if (j.contains("error")) out.errors.push_back("episode " + std::to_string(i) + ": " + j["error"].get<std::string>());
   const nlohmann::json execution = ExecutionJson(jobs, mpi, p.shard, out.resumed, out.new_episodes, out.wall_s);
   out.result_text = ResultText(o, p, done, execution);
+  out.episodes_csv = EpisodeRecordsCsv(p.variants, done);
   out.state = p.shard.whole() ? MonteCarloOutcome::State::kComplete : MonteCarloOutcome::State::kShardWritten;
-  if (!o.result_path.empty()) WriteSweepFiles(o.result_path, out.result_text, p.variants, done, journal);
+  if (!o.result_path.empty()) WriteSweepFiles(o.result_path, out.result_text, out.episodes_csv, journal);
   return out;
 }
 

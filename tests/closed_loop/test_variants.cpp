@@ -20,6 +20,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/experiment/comparison.hpp"
 #include "safelane/experiment/monte_carlo.hpp"
+#include "safelane/experiment/simulation.hpp"
 #include "safelane/prediction/model.hpp"
 #include "safelane/prediction/predictor.hpp"
 
@@ -266,6 +267,66 @@ TEST_CASE("simulate runs a model file beside the built-ins and records it", "[in
   CHECK_THAT(Slurp(dir / "err"), Catch::Contains("two variants named \"cv\""));
 }
 
+TEST_CASE("RunSimulation runs what simulate runs and writes what it writes", "[integration][variants][cli]") {
+  TempDir dir("run-simulation");
+  // A family member of 2 s of the lane change (its brake event at 5 s left out), as a file for
+  // the command line.
+  Scenario base = BuiltinScenario("lane-change");
+  base.duration_s = 2.0;
+  base.events.clear();
+  { std::ofstream(dir / "short.json") << ScenarioToJsonText(base); }
+  SimulationOptions o;
+  o.variants = {"cv", "ca-sim"};
+  o.seed = 4;
+  RegisterConstantAcceleration("ca-sim");
+  const SimulationResult r = RunSimulation({base}, o);
+  REQUIRE(r.runs.size() == 1);
+  REQUIRE(r.runs[0].size() == 2);
+  CHECK(ScenarioToJsonText(r.scenarios[0]) == ScenarioToJsonText(SampleScenario(base, 4)));
+  CHECK(r.specs[1].kind == VariantKind::kRegistered);
+  // The runs are RunVariant's on the sampled member, step for step.
+  const VariantRun expected = RunVariant(SampleScenario(base, 4), "ca-sim");
+  REQUIRE(r.runs[0][1].steps.size() == expected.steps.size());
+  for (std::size_t k = 0; k < expected.steps.size(); ++k) {
+    CHECK(r.runs[0][1].steps[k].ego.x_m == expected.steps[k].ego.x_m);
+    CHECK(r.runs[0][1].steps[k].command.accel_mps2 == expected.steps[k].command.accel_mps2);
+  }
+  // No folder: nothing written.
+  CHECK_FALSE(fs::exists(dir / "out"));
+  const json summary = json::parse(r.summary_text);
+  CHECK(summary.at("settings").at("variants") == json({"cv", "ca-sim"}));
+  CHECK(summary.at("settings").at("member") == 4);
+
+  // With a folder: the command's files; the summaries agree with the command's but for timing.
+  o.variants = {"cv"};
+  o.out_dir = dir / "lib";
+  const SimulationResult written = RunSimulation({base}, o);
+  REQUIRE(Run(std::string(SAFELANE_CLI) + " simulate --quiet --scenario " + (dir / "short.json") +
+                  " --variant cv --seed 4 --out " + (dir / "cli"),
+              dir / "err") == 0);
+  const std::string name = written.scenarios[0].name;  // the member's name
+  const std::string run = "/" + name + "/cv/";
+  CHECK(Slurp(dir / ("lib" + run + "forecasts.csv")) == Slurp(dir / ("cli" + run + "forecasts.csv")));
+  CHECK(Slurp(dir / ("lib" + run + "agents.csv")) == Slurp(dir / ("cli" + run + "agents.csv")));
+  CHECK(Slurp(dir / "lib/summary.json") == written.summary_text);
+  CHECK_FALSE(fs::exists(dir / "lib.partial"));
+  json lib = json::parse(Slurp(dir / "lib/summary.json")), cli = json::parse(Slurp(dir / "cli/summary.json"));
+  for (json* j : {&lib, &cli}) {
+    (*j)["scenarios"][name]["cv"] = WithoutNonDeterministicKeys(j->at("scenarios").at(name).at("cv"));
+    j->erase("provenance");
+    j->at("scenario_definitions").at(name).erase("source");  // builtin: against the file's path
+  }
+  CHECK(lib == cli);
+
+  // A folder that is not a simulate result is refused before anything runs.
+  fs::create_directories(dir / "mine");
+  { std::ofstream(dir / "mine/notes.txt") << "keep"; }
+  o.out_dir = dir / "mine";
+  CHECK_THROWS_MATCHES(RunSimulation({base}, o), InvalidParameter,
+                       Catch::Predicate<InvalidParameter>([](const InvalidParameter& e) { return e.field() == "out_dir"; }));
+  CHECK(fs::exists(dir / "mine/notes.txt"));
+}
+
 TEST_CASE("a predictor registered by code runs in a Monte-Carlo sweep in worker processes", "[integration][variants]") {
   TempDir dir("sweep");
   RegisterConstantAcceleration("ca");
@@ -304,6 +365,7 @@ TEST_CASE("a predictor registered by code runs in a Monte-Carlo sweep in worker 
   }
   const std::string csv = Slurp(dir / "mc.episodes.csv");
   CHECK_THAT(csv, Catch::Contains("\n0,3,ca,"));
+  CHECK(out.episodes_csv == csv);  // the outcome carries the file's text
 }
 
 TEST_CASE("a sweep's journal of another model file is not resumed", "[integration][variants]") {

@@ -68,6 +68,9 @@ struct MonteCarloOutcome {
   std::string journal_path;
   std::vector<std::string> errors;    ///< "episode i: why" for each episode that failed
   std::string result_text;            ///< the result file's JSON text (kComplete, kShardWritten)
+  /// The per-episode records as FILE.episodes.csv holds them (kComplete, kShardWritten): one row
+  /// per episode and variant, the sampled parameters and the metrics.
+  std::string episodes_csv;
   bool ok() const { return errors.empty() && (state == State::kComplete || state == State::kShardWritten || state == State::kPeerRank); }
 };
 
