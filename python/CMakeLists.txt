@@ -13,7 +13,9 @@ if(NOT pybind11_FOUND)
 endif()
 
 file(GLOB binding_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bindings/*.cpp)
-pybind11_add_module(safelane_python MODULE ${binding_sources})
+# NO_EXTRAS: no link-time optimisation of the whole library into the module (minutes of linking
+# for no measured gain: the time is in the library, compiled with -O2 already).
+pybind11_add_module(safelane_python MODULE NO_EXTRAS ${binding_sources})
 target_link_libraries(safelane_python PRIVATE safelane::all)
 target_include_directories(safelane_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(safelane_python PRIVATE safelane_warnings safelane_build_flags)

@@ -63,3 +63,13 @@ add_test(NAME install_consumer
     -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The compiled package safelane._core (python/bindings, docs/python.md) against the library and
+# the command line: pytest with Debian's /usr/bin/python3, the package from the source tree and
+# the module from the build tree.
+if(TARGET safelane_python)
+  add_test(NAME python_package
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python_package)
+  set_tests_properties(python_package PROPERTIES LABELS integration TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
+endif()
