@@ -50,5 +50,6 @@ void BindErrors(py::module_& m);
 void BindScenario(py::module_& m);
 void BindPrediction(py::module_& m);
 void BindExperiment(py::module_& m);
+void BindDataset(py::module_& m);
 
 }  // namespace safelane::python

@@ -141,4 +141,5 @@ PYBIND11_MODULE(_core, m) {
   sp::BindScenario(m);
   sp::BindPrediction(m);
   sp::BindExperiment(m);
+  sp::BindDataset(m);
 }

@@ -21,6 +21,7 @@ except ImportError as _error:  # not built (SAFELANE_PYTHON off) or not on the p
 else:
     from ._core import (  # noqa: F401
         AgentSpec,
+        Dataset,
         EgoSpec,
         InputError,
         InvalidParameter,
@@ -28,10 +29,12 @@ else:
         Road,
         Scenario,
         Scene,
+        load_dataset,
         load_predictor,
         register_variant,
         variant_names,
     )
+    from .prediction import evaluate  # noqa: F401
     from .simulation import (  # noqa: F401
         MonteCarloResult,
         SimulationResult,
