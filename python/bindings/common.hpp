@@ -46,10 +46,16 @@ ComparisonOptions ComparisonFromPython(const py::object& config, const py::objec
 /// Whether variant `name` was registered from Python (its predictor runs Python code).
 bool IsPythonVariant(const std::string& name);
 
+/// Tracks from a forecast array (vehicles, times, 4 or 5: x_m, y_m, heading_rad, speed_mps
+/// [, accel_mps2]) with the vehicles' ids and footprints; `what` names the array in the error.
+std::vector<VehicleTrack> TracksFromArray(const std::vector<int>& ids, const std::vector<VehicleGeometry>& geometries,
+                                          const std::vector<double>& times, const py::object& array, const std::string& what);
+
 void BindErrors(py::module_& m);
 void BindScenario(py::module_& m);
 void BindPrediction(py::module_& m);
 void BindExperiment(py::module_& m);
 void BindDataset(py::module_& m);
+void BindControl(py::module_& m);
 
 }  // namespace safelane::python

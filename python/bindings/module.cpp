@@ -142,4 +142,5 @@ PYBIND11_MODULE(_core, m) {
   sp::BindPrediction(m);
   sp::BindExperiment(m);
   sp::BindDataset(m);
+  sp::BindControl(m);
 }

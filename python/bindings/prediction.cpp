@@ -59,30 +59,6 @@ AgentHistory HistoryFromArray(const py::array_t<double, py::array::c_style | py:
   return h;
 }
 
-/// The tracks of a forecast array (agents, times, 4 or 5), with the scene's ids and footprints.
-std::vector<VehicleTrack> TracksFromArray(const PredictionScene& scene, const std::vector<double>& times,
-                                          const py::object& result) {
-  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(result);
-  const auto n = static_cast<py::ssize_t>(scene.agents.size()), m = static_cast<py::ssize_t>(times.size());
-  if (!a || a.ndim() != 3 || a.shape(0) != n || a.shape(1) != m || (a.shape(2) != 4 && a.shape(2) != kForecastColumns))
-    throw std::invalid_argument("predict must return an array of shape (agents, times, 4 or 5) = (" + std::to_string(n) + ", " +
-                                std::to_string(m) + ", 4 or 5): x_m, y_m, heading_rad, speed_mps[, accel_mps2]");
-  const auto r = a.unchecked<3>();
-  const bool accel = a.shape(2) == kForecastColumns;
-  std::vector<VehicleTrack> out(scene.agents.size());
-  for (py::ssize_t i = 0; i < n; ++i) {
-    VehicleTrack& t = out[static_cast<std::size_t>(i)];
-    t.id = scene.agents[static_cast<std::size_t>(i)].id;
-    t.geometry = scene.agents[static_cast<std::size_t>(i)].geometry;
-    std::vector<TrajectoryPoint> points(times.size());
-    for (py::ssize_t k = 0; k < m; ++k)
-      points[static_cast<std::size_t>(k)] = {times[static_cast<std::size_t>(k)], r(i, k, 0), r(i, k, 1), r(i, k, 2),
-                                             r(i, k, 3), accel ? r(i, k, 4) : 0.0};
-    t.trajectory = Trajectory(std::move(points));
-  }
-  return out;
-}
-
 py::array_t<double> ArrayFromTracks(const std::vector<VehicleTrack>& tracks, std::size_t times) {
   py::array_t<double> out({static_cast<py::ssize_t>(tracks.size()), static_cast<py::ssize_t>(times),
                            static_cast<py::ssize_t>(kForecastColumns)});
@@ -115,7 +91,13 @@ class PyPredictor : public Predictor {
     if (!f) throw std::runtime_error("a Python safelane.Predictor must define predict(self, scene, times)");
     py::array_t<double> times(static_cast<py::ssize_t>(times_s.size()), times_s.data());
     const py::object result = f(SceneView{std::make_shared<const PredictionScene>(scene)}, times);
-    return TracksFromArray(scene, times_s, result);
+    std::vector<int> ids;
+    std::vector<VehicleGeometry> geometries;
+    for (const AgentHistory& a : scene.agents) {
+      ids.push_back(a.id);
+      geometries.push_back(a.geometry);
+    }
+    return TracksFromArray(ids, geometries, times_s, result, "predict");
   }
 };
 
@@ -134,6 +116,29 @@ std::mutex g_python_variants_mutex;
 std::set<std::string> g_python_variants;
 
 }  // namespace
+
+std::vector<VehicleTrack> TracksFromArray(const std::vector<int>& ids, const std::vector<VehicleGeometry>& geometries,
+                                          const std::vector<double>& times, const py::object& array, const std::string& what) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(array);
+  const auto n = static_cast<py::ssize_t>(ids.size()), m = static_cast<py::ssize_t>(times.size());
+  if (!a || a.ndim() != 3 || a.shape(0) != n || a.shape(1) != m || (a.shape(2) != 4 && a.shape(2) != kForecastColumns))
+    throw std::invalid_argument(what + " must be an array of shape (vehicles, times, 4 or 5) = (" + std::to_string(n) +
+                                ", " + std::to_string(m) + ", 4 or 5): x_m, y_m, heading_rad, speed_mps[, accel_mps2]");
+  const auto r = a.unchecked<3>();
+  const bool accel = a.shape(2) == kForecastColumns;
+  std::vector<VehicleTrack> out(ids.size());
+  for (py::ssize_t i = 0; i < n; ++i) {
+    VehicleTrack& t = out[static_cast<std::size_t>(i)];
+    t.id = ids[static_cast<std::size_t>(i)];
+    t.geometry = geometries[static_cast<std::size_t>(i)];
+    std::vector<TrajectoryPoint> points(times.size());
+    for (py::ssize_t k = 0; k < m; ++k)
+      points[static_cast<std::size_t>(k)] = {times[static_cast<std::size_t>(k)], r(i, k, 0), r(i, k, 1), r(i, k, 2),
+                                             r(i, k, 3), accel ? r(i, k, 4) : 0.0};
+    t.trajectory = Trajectory(std::move(points));
+  }
+  return out;
+}
 
 bool IsPythonVariant(const std::string& name) {
   std::lock_guard<std::mutex> lock(g_python_variants_mutex);

@@ -25,6 +25,7 @@ else:
         EgoSpec,
         InputError,
         InvalidParameter,
+        Mpc,
         Predictor,
         Road,
         Scenario,
