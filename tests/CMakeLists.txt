@@ -61,6 +61,7 @@ add_test(NAME install_consumer
     -DCONSUMER_DIR=${PROJECT_SOURCE_DIR}/examples/use_installed/project
     -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
     -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+    -DPYTHON_PACKAGE_DIR=$<$<TARGET_EXISTS:safelane_python>:${SAFELANE_PYTHON_INSTALL_DIR}>
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
 
