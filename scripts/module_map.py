@@ -60,9 +60,15 @@ def table():
         s = lines(files(os.path.join(ROOT, "src", m), (".cpp", ".hpp")))
         rows.append(f"| `{m}` | {WHAT[m]} | {h} | {s} | {', '.join(deps(m)) or '-'} |")
     cli = lines(files(os.path.join(ROOT, "src", "cli"), (".cpp", ".hpp")))
-    py = lines(files(os.path.join(ROOT, "python", "safelane"), (".py",)))
+    report = lines(files(os.path.join(ROOT, "python", "safelane", "report"), (".py",)))
+    package = os.path.join(ROOT, "python", "safelane")
+    bindings = lines(files(os.path.join(ROOT, "python", "bindings"), (".cpp", ".hpp")))
+    bindings += lines([os.path.join(package, x) for x in os.listdir(package) if x.endswith(".py")])
     rows.append(f"| `src/cli` | the `safelane` program: flags, calls into the library, printing | - | {cli} | all modules |")
-    rows.append(f"| `python/safelane` | `safelane report`: statistics (scipy), tables, figures | - | {py} | result files |")
+    rows.append(f"| `python/bindings`, `python/safelane/*.py` | the Python package: the library from Python (pybind11 "
+                f"module `safelane._core`: scenarios, simulate, predictors in Python as variants, sweeps, data sets, "
+                f"one MPC solve; [docs/python.md](python.md)) | - | {bindings} | all modules |")
+    rows.append(f"| `python/safelane/report` | `safelane report`: statistics (scipy), tables, figures | - | {report} | result files |")
     return "\n".join(rows)
 
 
@@ -72,10 +78,11 @@ def dot():
         out.append(f'  {m} [label="{m}"];')
     out.append('  cli [label="safelane (src/cli)", style=rounded];')
     out.append('  report [label="safelane report (python/)", style=rounded];')
+    out.append('  python [label="safelane (Python, python/bindings)", style=rounded];')
     for m in MODULES:
         for d in deps(m):
             out.append(f"  {d} -> {m};")
-    out.append("  analysis -> cli; experiment -> cli;")
+    out.append("  analysis -> cli; experiment -> cli; analysis -> python; experiment -> python;")
     out.append('  cli -> report [style=dashed, label="result files"];')
     out.append("}")
     return "\n".join(out)

@@ -66,6 +66,9 @@ void BindControl(py::module_& m) {
              if (!max_y_m.is_none()) p->settings.max_y_m = max_y_m.cast<double>();
              LoadConfigSection(ConfigFromPython(config, {"mpc"}), "mpc", p->settings);
              p->settings.Validate();
+             // Without the GIL: the constructor waits for the Ipopt lock, which a simulate of another
+             // thread may hold while its Python predictor waits for the GIL.
+             py::gil_scoped_release release;
              p->mpc = std::make_unique<NonlinearMpc>(DynamicBicycle(VehicleParameters::Bmw320i(), MpcDynamicBicycleOptions()),
                                                      p->settings);
              return p;
