@@ -72,5 +72,5 @@ if(TARGET safelane_python)
   add_test(NAME python_package
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python_package)
   set_tests_properties(python_package PROPERTIES LABELS integration TIMEOUT 600
-    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_EXPECT_CORE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
 endif()

@@ -9,6 +9,8 @@ import pytest
 import safelane
 
 if safelane._core is None:  # built without SAFELANE_PYTHON, or PYTHONPATH lacks <build>/python
+    if os.environ.get("SAFELANE_EXPECT_CORE"):  # ctest: the module was built, so it must import
+        raise ImportError(f"safelane._core was built but does not import: {safelane._core_error}")
     pytest.skip(f"safelane._core is not importable: {safelane._core_error}", allow_module_level=True)
 
 # Fields that hold wall-clock figures (src/experiment/sweep.cpp, NonDeterministicResultKeys).

@@ -13,14 +13,17 @@ import safelane
 from test_predictor import FORECAST_ATOL_M, FORECAST_RTOL, ConstantVelocity
 
 SUBSET = os.path.join(os.environ.get("SAFELANE_SHARED_DATA", ""), "ngsim-us101-subset", "tracks")
-pytestmark = pytest.mark.skipif(not os.environ.get("SAFELANE_SHARED_DATA") or not os.path.isdir(SUBSET),
-                                reason="SAFELANE_SHARED_DATA/ngsim-us101-subset is not available")
+# As the C++ tests (tests/support/shared_data.hpp): skipped when the variable is unset (a user's
+# clone), failed when it is set and the data are missing.
+pytestmark = pytest.mark.skipif(not os.environ.get("SAFELANE_SHARED_DATA"),
+                                reason="SAFELANE_SHARED_DATA is not set (set it to ../shared/data)")
 # The tensors are float32: ~1e-7 relative of values up to ~50 m (history offsets, residuals).
 FLOAT32_ATOL_M = 2e-5
 
 
 @pytest.fixture(scope="module")
 def data():
+    assert os.path.isdir(SUBSET), f"SAFELANE_SHARED_DATA is set but {SUBSET} does not exist"
     return safelane.load_dataset(SUBSET)
 
 
