@@ -17,7 +17,8 @@ try:
     from . import _core
 except ImportError as _error:  # not built (SAFELANE_PYTHON off) or not on the path
     _core = None
-    _core_error = _error
+    _core_error = ("the compiled module safelane._core is not built or not on the path (from a build tree: "
+                   f"PYTHONPATH=<source>/python:<build>/python; docs/python.md): {_error}")
 else:
     from ._core import (  # noqa: F401
         AgentSpec,

@@ -8,10 +8,17 @@ import pytest
 
 import safelane
 
+collect_ignore_glob = []
 if safelane._core is None:  # built without SAFELANE_PYTHON, or PYTHONPATH lacks <build>/python
     if os.environ.get("SAFELANE_EXPECT_CORE"):  # ctest: the module was built, so it must import
         raise ImportError(f"safelane._core was built but does not import: {safelane._core_error}")
-    pytest.skip(f"safelane._core is not importable: {safelane._core_error}", allow_module_level=True)
+    collect_ignore_glob = ["test_*.py"]  # the test files subclass safelane.Predictor when imported
+
+
+def pytest_report_header(config):
+    if safelane._core is None:
+        return f"tests of safelane._core not collected: {safelane._core_error}"
+    return None
 
 # Fields that hold wall-clock figures (src/experiment/sweep.cpp, NonDeterministicResultKeys).
 TIMING_KEYS = {"wall_s", "execution", "timing", "solve_ms_median", "solve_ms_p99", "solve_ms_max", "solve_ms_p999",

@@ -120,3 +120,36 @@ def test_python_predictor_in_a_monte_carlo_of_two_episodes(tmp):
     assert (tmp / "mc.episodes.csv").read_text() == result.outcome.episodes_csv
     assert len(result.episodes) == 4  # 2 episodes x 2 variants
     assert not os.path.exists(str(tmp / "mc.json.partial.jsonl"))
+
+
+def test_threads_running_python_predictors_and_an_mpc_do_not_deadlock():
+    # Two simulations with a Python predictor and an MPC made meanwhile, each in its own thread:
+    # the closed loop runs without the GIL and waits for the Ipopt lock without it, the trampoline
+    # takes the GIL for predict. Deadlock-prone orders: a thread waiting for the Ipopt lock while
+    # holding the GIL, a predictor waiting for the GIL held by such a thread.
+    import threading
+    expected = safelane.simulate(short_scenario(), variants=["py-cv"]).metrics
+    results, errors = [], []
+
+    def simulate():
+        try:
+            results.append(safelane.simulate(short_scenario(), variants=["py-cv"]).metrics)
+        except Exception as e:  # reported below
+            errors.append(e)
+
+    def solve():
+        try:
+            results.append(safelane.Mpc().solve([0, 0, 0, 25, 0, 0], start="cold")["status"])
+        except Exception as e:
+            errors.append(e)
+
+    threads = [threading.Thread(target=f, daemon=True) for f in (simulate, solve, simulate)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)  # the episodes take about 0.3 s each
+    assert not any(t.is_alive() for t in threads), "threads still running after 120 s: deadlock"
+    assert errors == []
+    assert len(results) == 3 and results.count("solved_acceptable") == 1
+    for m in (r for r in results if isinstance(r, dict)):
+        assert without_timing(m) == without_timing(expected)
