@@ -97,7 +97,11 @@ class PyPredictor : public Predictor {
       ids.push_back(a.id);
       geometries.push_back(a.geometry);
     }
-    return TracksFromArray(ids, geometries, times_s, result, "predict");
+    try {
+      return TracksFromArray(ids, geometries, times_s, result, "predict");
+    } catch (const std::invalid_argument& e) {  // named after the predictor only when wrong
+      throw std::invalid_argument(name() + "." + e.what());
+    }
   }
 };
 
@@ -121,9 +125,16 @@ std::vector<VehicleTrack> TracksFromArray(const std::vector<int>& ids, const std
                                           const std::vector<double>& times, const py::object& array, const std::string& what) {
   const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(array);
   const auto n = static_cast<py::ssize_t>(ids.size()), m = static_cast<py::ssize_t>(times.size());
-  if (!a || a.ndim() != 3 || a.shape(0) != n || a.shape(1) != m || (a.shape(2) != 4 && a.shape(2) != kForecastColumns))
-    throw std::invalid_argument(what + " must be an array of shape (vehicles, times, 4 or 5) = (" + std::to_string(n) +
-                                ", " + std::to_string(m) + ", 4 or 5): x_m, y_m, heading_rad, speed_mps[, accel_mps2]");
+  if (!a || a.ndim() != 3 || a.shape(0) != n || a.shape(1) != m || (a.shape(2) != 4 && a.shape(2) != kForecastColumns)) {
+    std::string got = "not an array of numbers";
+    if (a) {
+      got = "shape (";
+      for (py::ssize_t d = 0; d < a.ndim(); ++d) got += (d ? ", " : "") + std::to_string(a.shape(d));
+      got += ")";
+    }
+    throw std::invalid_argument(what + ": needs an array of shape (vehicles, times, 4 or 5) = (" + std::to_string(n) +
+                                ", " + std::to_string(m) + ", 4 or 5): x_m, y_m, heading_rad, speed_mps[, accel_mps2]; got " + got);
+  }
   const auto r = a.unchecked<3>();
   const bool accel = a.shape(2) == kForecastColumns;
   std::vector<VehicleTrack> out(ids.size());

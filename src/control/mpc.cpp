@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <new>
 #include <sstream>
 #include <thread>
 
@@ -28,6 +29,13 @@ namespace control_internal {
 std::recursive_mutex& IpoptProcessMutex() {
   static std::recursive_mutex mutex;
   return mutex;
+}
+
+void ResetIpoptProcessMutexInForkedChild() {
+  // The parent's holders (its controllers, on whatever thread) do not exist in the child: the
+  // copy of a held mutex would block the child's first controller forever.
+  std::recursive_mutex& mutex = IpoptProcessMutex();
+  new (&mutex) std::recursive_mutex();
 }
 
 const char* IpoptStatusName(int s) {

@@ -1,5 +1,7 @@
 #include "experiment/worker_processes.hpp"
 
+#include "control/ipopt_lock.hpp"
+
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -22,6 +24,7 @@ void RunInWorkers(const std::vector<int>& todo, int jobs, const std::function<st
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
     if (pid == 0) {  // worker
+      control_internal::ResetIpoptProcessMutexInForkedChild();
       close(p[0]);
       for (std::size_t k = static_cast<std::size_t>(w); k < todo.size(); k += static_cast<std::size_t>(jobs)) {
         const std::string line = run_item(todo[k]);

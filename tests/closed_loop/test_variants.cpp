@@ -21,6 +21,8 @@
 #include "safelane/experiment/comparison.hpp"
 #include "safelane/experiment/monte_carlo.hpp"
 #include "safelane/experiment/simulation.hpp"
+#include "safelane/control/mpc.hpp"
+#include "safelane/sim/mpc_controller.hpp"
 #include "safelane/prediction/model.hpp"
 #include "safelane/prediction/predictor.hpp"
 
@@ -366,6 +368,22 @@ TEST_CASE("a predictor registered by code runs in a Monte-Carlo sweep in worker 
   const std::string csv = Slurp(dir / "mc.episodes.csv");
   CHECK_THAT(csv, Catch::Contains("\n0,3,ca,"));
   CHECK(out.episodes_csv == csv);  // the outcome carries the file's text
+}
+
+TEST_CASE("a sweep's workers run while the parent holds a controller", "[integration][variants]") {
+  // A NonlinearMpc holds the process-wide Ipopt lock for its life (a Python safelane.Mpc kept
+  // alive, a program's own controller): the workers forked meanwhile must not inherit the lock
+  // held, or their first controller waits for it forever.
+  const NonlinearMpc held(DynamicBicycle(VehicleParameters::Bmw320i(), MpcDynamicBicycleOptions()), ClosedLoopMpcSettings());
+  MonteCarloOptions o;
+  o.scenario = "lane-change";
+  o.episodes = 2;
+  o.duration_s = 2.5;  // past the lane request at 2 s
+  o.jobs = 2;
+  o.variants = {"cv"};
+  const MonteCarloOutcome out = RunMonteCarlo(o);
+  CHECK(out.ok());
+  CHECK(out.new_episodes == 2);
 }
 
 TEST_CASE("a sweep's journal of another model file is not resumed", "[integration][variants]") {

@@ -58,5 +58,6 @@ def test_settings_and_bad_input():
     with pytest.raises(safelane.InvalidParameter) as e:
         mpc.solve([0.0, 0.0, 25.0])
     assert e.value.field == "state"
-    with pytest.raises(ValueError, match=r"obstacles must be an array of shape \(vehicles, times, 4 or 5\)"):
+    with pytest.raises(ValueError, match=r"obstacles: needs an array of shape \(vehicles, times, 4 or 5\) = \(1, 21, 4 or 5\).*got shape \(1, 3, 4\)"):
         mpc.solve(STATE_AT_SPEED, obstacles=np.zeros((1, 3, 4)))
+    del e, mpc  # the traceback in e holds this frame, and so the MPC and its Ipopt lock

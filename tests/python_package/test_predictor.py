@@ -127,7 +127,12 @@ def test_threads_running_python_predictors_and_an_mpc_do_not_deadlock():
     # the closed loop runs without the GIL and waits for the Ipopt lock without it, the trampoline
     # takes the GIL for predict. Deadlock-prone orders: a thread waiting for the Ipopt lock while
     # holding the GIL, a predictor waiting for the GIL held by such a thread.
+    import gc
     import threading
+    # A safelane.Mpc holds the Ipopt lock for its life: one of an earlier test kept in a reference
+    # cycle (a frame held by an exception's traceback) would make these threads wait for the
+    # garbage collector, and the main thread that made it never collects while it waits here.
+    gc.collect()
     expected = safelane.simulate(short_scenario(), variants=["py-cv"]).metrics
     results, errors = [], []
 
@@ -153,3 +158,13 @@ def test_threads_running_python_predictors_and_an_mpc_do_not_deadlock():
     assert len(results) == 3 and results.count("solved_acceptable") == 1
     for m in (r for r in results if isinstance(r, dict)):
         assert without_timing(m) == without_timing(expected)
+
+
+def test_a_sweep_runs_while_an_mpc_is_alive():
+    # A safelane.Mpc holds the process-wide Ipopt lock for its life (also one kept alive by a
+    # reference cycle until the garbage collector runs): the sweep's forked workers start with the
+    # lock free (RunInWorkers), else their first controller would wait for it forever.
+    mpc = safelane.Mpc()
+    mc = safelane.benchmark_closed_loop("lane-change", episodes=2, seed=5, duration_s=2.5, jobs=2, variants=["py-cv"])
+    assert mc.errors == [] and mc.outcome.state == "complete"
+    assert mpc.solve([0, 0, 0, 25, 0, 0], start="cold")["solved"]
