@@ -2,6 +2,7 @@
 
 #include <openssl/evp.h>
 
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -30,6 +31,18 @@ std::string FileSha256Hex(const std::string& path) {
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw InputError(path, 0, "cannot read the file to compute its SHA-256");
   return Sha256Hex(bytes);
+}
+
+std::string Fnv1a64Hex(const std::string& bytes, std::uint64_t offset_basis) {
+  constexpr std::uint64_t kPrime = 1099511628211ull;  // FNV's 64-bit prime
+  std::uint64_t h = offset_basis;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= kPrime;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 }  // namespace safelane

@@ -20,17 +20,6 @@ constexpr const char* kJournalFormat = "safelane-sweep-journal";
 constexpr const char* kShardFormat = "safelane-sweep-shard";
 }  // namespace
 
-std::string Fnv1a64Hex(const std::string& text) {
-  std::uint64_t h = 14695981039346656037ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 json SweepIdentity::ToJson() const {
   return {{"scenario", scenario}, {"seed", seed},     {"episodes", episodes},      {"variants", variants},
           {"models", models},     {"commit", commit}, {"config_hash", config_hash}, {"variant_specs", variant_specs}};

@@ -15,11 +15,10 @@
 #include <nlohmann/json.hpp>
 
 #include "experiment/shards.hpp"
+#include "safelane/core/checksum.hpp"
 
 namespace safelane {
 
-/// FNV-1a 64-bit hash of `text` as 16 lower-case hex digits (a fingerprint, not a security hash).
-std::string Fnv1a64Hex(const std::string& text);
 
 
 /// What makes two runs the same sweep: same scenario definition and settings, same seed and
@@ -38,10 +37,10 @@ struct SweepIdentity {
   /// a journal or shard of another model file is not resumed or merged. Recorded as the result's
   /// variant_specs, the same in a merged sweep.
   nlohmann::json variant_specs = nlohmann::json::array();
-  std::string config_hash;  ///< Fnv1a64Hex(config.dump())
+  std::string config_hash;  ///< Fnv1a64Hex(config.dump(), kFnv1a64OffsetBasis)
 
   /// Sets config_hash from `config`.
-  void SetConfig(const nlohmann::json& config) { config_hash = Fnv1a64Hex(config.dump()); }
+  void SetConfig(const nlohmann::json& config) { config_hash = Fnv1a64Hex(config.dump(), kFnv1a64OffsetBasis); }
   nlohmann::json ToJson() const;
   /// Throws InputError(source, 0, ...) naming a missing or mistyped field.
   static SweepIdentity FromJson(const nlohmann::json& j, const std::string& source);

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 
@@ -80,23 +81,8 @@ int IntField(const json& j, const char* key, long long lo, long long hi) {
   return static_cast<int>(x);
 }
 
-// FNV-1a 64 with the offset basis 1469598103934665603 (0x14650fb0739d0383): one digit short
-// of the published 14695981039346656037, kept because every model file's checksum uses it
-// (docs/models.md, "The checksum"). The prime is FNV's 1099511628211.
-std::uint64_t Fnv1a64(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
-std::string Hex(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
+// checksum_fnv1a64 (docs/models.md, "The checksum").
+std::string ModelChecksum(const std::string& bytes) { return Fnv1a64Hex(bytes, kModelFileFnvOffsetBasis); }
 
 // The text of the top-level member `key` of the JSON object `text` exactly as it stands in the
 // file (the text is valid JSON: json::parse read it); "" when there is none.
@@ -233,7 +219,7 @@ void SaveModel(const PredictionModel& model, const std::string& path) {
   content["parameters"] = weights;
   const std::string text = content.dump();
   json file = {{"format", PredictionModel::kFormat}, {"format_version", PredictionModel::kFormatVersion},
-               {"checksum_fnv1a64", Hex(Fnv1a64(text))}, {"content", content}};
+               {"checksum_fnv1a64", ModelChecksum(text)}, {"content", content}};
   WriteFileAtomically(path, [&](std::ostream& os) { os << file.dump() << '\n'; });
 }
 
@@ -259,8 +245,8 @@ PredictionModel LoadModel(const std::string& path) {
     // as they stand in the file; SaveModel writes them as nlohmann-json's dump(), which a file
     // re-indented by hand may still match.
     const std::string expected = file.at("checksum_fnv1a64");
-    const std::string raw = Hex(Fnv1a64(RawMemberText(text, "content")));
-    if (raw != expected && Hex(Fnv1a64(content.dump())) != expected)
+    const std::string raw = ModelChecksum(RawMemberText(text, "content"));
+    if (raw != expected && ModelChecksum(content.dump()) != expected)
       throw InputError(path, 0, "corrupt model file: checksum mismatch (expected " + expected + ", content gives " + raw + ")");
     // Validated before the networks are allocated: a negative or huge size must not reach Eigen.
     const ArchitectureOptions architecture = ArchitectureFromJson(content.at("architecture"));

@@ -1,5 +1,6 @@
 // SHA-256 (core/checksum.hpp) against the FIPS 180-4 examples (NIST's SHA256.pdf, SHA2
-// additional examples): a one-block and a two-block message and one million 'a'.
+// additional examples): a one-block and a two-block message and one million 'a'; FNV-1a 64
+// against the published vectors (draft-eastlake-fnv's test suite) and the model files' basis.
 #include <catch2/catch.hpp>
 
 #include <unistd.h>
@@ -26,4 +27,19 @@ TEST_CASE("the SHA-256 of a file is that of its bytes", "[unit][checksum]") {
   CHECK(FileSha256Hex(path.string()) == Sha256Hex(std::string("ab\0c\n", 5)));
   std::filesystem::remove(path);
   CHECK_THROWS_AS(FileSha256Hex(path.string()), InputError);
+}
+
+TEST_CASE("FNV-1a 64 gives the published hashes and the model files' checksums", "[unit][checksum]") {
+  // The published basis: the hash of nothing is the basis itself, then "a" and "foobar".
+  CHECK(Fnv1a64Hex("", kFnv1a64OffsetBasis) == "cbf29ce484222325");
+  CHECK(Fnv1a64Hex("a", kFnv1a64OffsetBasis) == "af63dc4c8601ec8c");
+  CHECK(Fnv1a64Hex("foobar", kFnv1a64OffsetBasis) == "85944171f73967e8");
+  // The model files' basis (docs/models.md): "{}" as docs/prediction.md's worked example and
+  // tests/python/test_model_file.py compute it.
+  CHECK(Fnv1a64Hex("", kModelFileFnvOffsetBasis) == "14650fb0739d0383");
+  CHECK(Fnv1a64Hex("{}", kModelFileFnvOffsetBasis) == "9bf65e00c699fdaf");
+  // Bytes above 127 enter as unsigned octets (a sign-extended char would flip the high bits of
+  // the xor), and a NUL is a byte like any other (values by the definition, in Python).
+  CHECK(Fnv1a64Hex("\xff", kFnv1a64OffsetBasis) == "af64724c8602eb6e");
+  CHECK(Fnv1a64Hex(std::string("a\0b", 3), kFnv1a64OffsetBasis) == "e5d29919042666b2");
 }

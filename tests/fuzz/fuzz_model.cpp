@@ -5,28 +5,14 @@
 //        architecture, normalisation and weight checks behind the checksum.
 // Bad input must end in InputError; a model that loads must save and load again.
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "fuzz_support.hpp"
+#include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/prediction/model.hpp"
-
-namespace {
-// FNV-1a 64 as in src/prediction/model.cpp (the file format's checksum, docs/prediction.md).
-std::string Fnv1a64Hex(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace safelane;
@@ -37,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (content.is_discarded()) return 0;
     const nlohmann::json wrapped = {{"format", PredictionModel::kFormat},
                                     {"format_version", PredictionModel::kFormatVersion},
-                                    {"checksum_fnv1a64", Fnv1a64Hex(content.dump())},
+                                    {"checksum_fnv1a64", Fnv1a64Hex(content.dump(), kModelFileFnvOffsetBasis)},
                                     {"content", content}};
     file = wrapped.dump();
   }

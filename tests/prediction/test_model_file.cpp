@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/prediction/model.hpp"
 #include "safelane/prediction/predictors.hpp"
@@ -56,18 +57,8 @@ std::string Read(const std::string& p) {
 }
 void Write(const std::string& p, const std::string& s) { std::ofstream(p) << s; }
 
-std::uint64_t Fnv1a64(const std::string& s) {  // the file format's checksum (docs/prediction.md)
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-std::string WithChecksum(nlohmann::json file) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(Fnv1a64(file["content"].dump())));
-  file["checksum_fnv1a64"] = buf;
+std::string WithChecksum(nlohmann::json file) {  // the file format's checksum (docs/prediction.md)
+  file["checksum_fnv1a64"] = Fnv1a64Hex(file["content"].dump(), kModelFileFnvOffsetBasis);
   return file.dump();
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "reliability/cli_runner.hpp"
+#include "safelane/core/checksum.hpp"
 
 namespace {
 
@@ -64,14 +65,7 @@ std::string ModelWith(const std::function<void(nlohmann::json&)>& change) {
   nlohmann::json file = nlohmann::json::parse(safelane::test::ReadAll(std::string(SAFELANE_TEST_SOURCE_DIR) + "/models/nio-sim.json"));
   nlohmann::json& content = file["content"];
   change(content);
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64, the file format's checksum (docs/prediction.md)
-  for (unsigned char ch : content.dump()) {
-    h ^= ch;
-    h *= 1099511628211ull;
-  }
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  file["checksum_fnv1a64"] = hex;
+  file["checksum_fnv1a64"] = safelane::Fnv1a64Hex(content.dump(), safelane::kModelFileFnvOffsetBasis);  // docs/prediction.md
   return file.dump();
 }
 

@@ -115,7 +115,6 @@ TEST_CASE("the sweep identity names the first differing field", "[unit][scale]")
   SweepIdentity b = a;
   b.SetConfig({{"duration_s", 3.0}});
   CHECK(a.Difference(b).find("config_hash") == 0);
-  CHECK(Fnv1a64Hex("") == "cbf29ce484222325");  // FNV-1a 64 offset basis: the hash of nothing
   CHECK_THROWS_AS(SweepIdentity::FromJson(json{{"scenario", "x"}}, "file.json"), InputError);
 }
 
