@@ -71,16 +71,23 @@ void PrintSweepTables(const nlohmann::json& out, const std::vector<std::string>&
 }
 
 // The flag behind each field of MonteCarloOptions, for the library's messages.
+// MonteCarloOptions' field names -> this command's flags, for the library's messages: the field
+// at fault, and the fields a message names (snake_case names only: plain words such as "seed"
+// may be words of the text).
 InvalidParameter AsFlag(const InvalidParameter& e) {
   static const std::map<std::string, std::string> flags = {
       {"scenario", "--scenario"}, {"episodes", "--episodes"}, {"seed", "--seed"},       {"variants", "--variant"}, {"variant", "--variant"},
       {"jobs", "--jobs"},         {"shard", "--shard"},       {"resume", "--resume"},   {"duration_s", "--duration"},
-      {"max_new_episodes", "--max-new-episodes"}};
+      {"max_new_episodes", "--max-new-episodes"},           {"result_path", "--json"}};
   const auto it = flags.find(e.field());
   if (it == flags.end()) return e;
   std::string why = e.what();
   why.erase(0, e.field().size() + 2);
-  if (why.rfind("needs a result file", 0) == 0) why.replace(0, 19, "needs --json FILE");
+  for (const auto& [field, flag] : flags) {
+    if (field.find('_') == std::string::npos) continue;
+    for (std::size_t at = why.find(field); at != std::string::npos; at = why.find(field, at + flag.size()))
+      why.replace(at, field.size(), flag);
+  }
   return InvalidParameter(it->second, why);
 }
 

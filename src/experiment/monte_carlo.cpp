@@ -38,10 +38,10 @@ void MonteCarloOptions::Validate() const {
   if (duration_s != 0.0 && !(duration_s > 0.0 && duration_s <= 3600.0))
     throw InvalidParameter("duration_s", "must be in (0, 3600] s");
   const ShardSpec spec = ShardSpec::Parse(shard, "shard");
-  if (result_path.empty() && !spec.whole()) throw InvalidParameter("shard", "needs a result file for the shard's partial result");
-  if (result_path.empty() && resume) throw InvalidParameter("resume", "needs a result file (the journal is FILE.partial.jsonl)");
+  if (result_path.empty() && !spec.whole()) throw InvalidParameter("shard", "needs result_path (the shard's partial result is written there)");
+  if (result_path.empty() && resume) throw InvalidParameter("resume", "needs result_path (the journal is kept beside it, its name with .partial.jsonl added)");
   if (result_path.empty() && max_new_episodes > 0)
-    throw InvalidParameter("max_new_episodes", "needs a result file (the journal keeps the episodes run)");
+    throw InvalidParameter("max_new_episodes", "needs result_path (its journal keeps the episodes run)");
   comparison.Validate("comparison");  // the variants' specs are parsed (their files read) by RunMonteCarlo
 }
 
@@ -135,8 +135,9 @@ std::string RunEpisodeLine(const Scenario& base, int index, long long seed, cons
   return line.dump() + "\n";
 }
 
-// Rank 0 opens (or resumes) the journal and lists the shard's episodes still to run; under MPI
-// the list reaches every rank. False when rank 0 failed (it reports why).
+// Rank 0 opens (or resumes) the journal and lists the shard's episodes still to run (it deals
+// them under MPI); under MPI every rank learns whether it failed. False when rank 0 failed (it
+// reports why).
 bool PlanEpisodes(const MonteCarloOptions& o, const PreparedSweep& p, MpiSession& mpi,
                   std::optional<SweepJournal>& journal, std::map<int, nlohmann::json>& done, std::vector<int>& todo) {
   bool failed = false;
@@ -151,11 +152,11 @@ bool PlanEpisodes(const MonteCarloOptions& o, const PreparedSweep& p, MpiSession
       if (o.max_new_episodes > 0 && static_cast<int>(todo.size()) > o.max_new_episodes) todo.resize(o.max_new_episodes);
     } catch (...) {
       failed = true;
-      if (mpi.size() > 1) mpi.Broadcast(todo, failed);  // tell the other ranks before failing
+      if (mpi.size() > 1) mpi.ShareFailure(failed);  // tell the other ranks before failing
       throw;
     }
   }
-  if (mpi.size() > 1) mpi.Broadcast(todo, failed);
+  if (mpi.size() > 1) mpi.ShareFailure(failed);
   return !failed;
 }
 

@@ -69,14 +69,11 @@ MpiSession::~MpiSession() {
 }
 
 #ifdef SAFELANE_WITH_MPI
-void MpiSession::Broadcast(std::vector<int>& todo, bool& failed) {
-  int n = failed ? -1 : static_cast<int>(todo.size());
-  SAFELANE_MPI(Bcast)(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  failed = n < 0;
+void MpiSession::ShareFailure(bool& failed) {
+  int flag = failed ? 1 : 0;
+  SAFELANE_MPI(Bcast)(&flag, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  failed = flag != 0;
   failure_shared_ = failed;  // every rank knows: all can finalise normally
-  if (failed) return;
-  todo.resize(static_cast<std::size_t>(n));
-  if (n > 0) SAFELANE_MPI(Bcast)(todo.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
 }
 
 void MpiSession::SendWork(int rank, int index) const {
@@ -132,7 +129,7 @@ void MpiSession::WaitRecord(std::string& text, int& from) const {
 }
 #else
 // Without MPI the session has one rank and these are never called (size() == 1).
-void MpiSession::Broadcast(std::vector<int>&, bool&) { throw std::logic_error("MpiSession::Broadcast without MPI"); }
+void MpiSession::ShareFailure(bool&) { throw std::logic_error("MpiSession::ShareFailure without MPI"); }
 void MpiSession::SendWork(int, int) const { throw std::logic_error("MpiSession without MPI"); }
 bool MpiSession::TryReceiveWork(int&) const { throw std::logic_error("MpiSession without MPI"); }
 int MpiSession::WaitWork() const { throw std::logic_error("MpiSession without MPI"); }

@@ -19,8 +19,9 @@ class MpiSession {
   int rank() const { return rank_; }
   int size() const { return size_; }
 
-  /// Rank 0's list (or `failed`: rank 0 failed before the start) to every rank.
-  void Broadcast(std::vector<int>& todo, bool& failed);
+  /// Rank 0's `failed` (it failed before the start) to every rank. The episodes themselves are
+  /// dealt by rank 0 (SendWork), so the other ranks need no list of them.
+  void ShareFailure(bool& failed);
   // Dealing episodes on demand (the Monte-Carlo's MPI mode): rank 0 sends episode indices to
   // the other ranks, they send their records back. Waiting polls with a millisecond's sleep:
   // a blocking MPI call would spin a core in Open MPI's progress engine, taking it from a rank

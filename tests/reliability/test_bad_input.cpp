@@ -150,6 +150,19 @@ std::vector<Case> Cases() {
   c.push_back({"closed-loop: zero jobs", {}, mc({"--episodes", "1", "--jobs", "0"}), 3, {"--jobs", "must be in [1, 256]"}});
   c.push_back({"closed-loop: negative seed", {}, mc({"--episodes", "1", "--seed", "-4"}), 3, {"--seed", "must be >= 0"}});
   c.push_back({"closed-loop: non-numeric episodes", {}, mc({"--episodes", "many"}), 2, {"--episodes", "many"}});
+  // Options that need a result file, without --json: the library's field names become the flags.
+  const std::vector<std::string> no_json = {"benchmark", "closed-loop", "--variant", "cv", "--episodes", "1", "-q"};
+  auto without_json = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = no_json;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  c.push_back({"closed-loop: --shard without --json", {}, without_json({"--shard", "0/2"}), 3,
+               {"--shard: needs --json (the shard's partial result is written there)"}});
+  c.push_back({"closed-loop: --resume without --json", {}, without_json({"--resume"}), 3,
+               {"--resume: needs --json (the journal is kept beside it, its name with .partial.jsonl added)"}});
+  c.push_back({"closed-loop: --max-new-episodes without --json", {}, without_json({"--max-new-episodes", "1"}), 3,
+               {"--max-new-episodes: needs --json (its journal keeps the episodes run)"}});
   c.push_back({"closed-loop: scenario without a family", {{bad, Replace(kScenario, ",\n  \"family\": {\"gap_offset_m\": [-2.0, 2.0]}", "")}},
                mc({"--episodes", "1", "--scenario", bad}), 3, {"--scenario", "no randomised family"}});
   c.push_back({"closed-loop: bad scenario file", {{bad, "{"}}, mc({"--episodes", "1", "--scenario", bad}), 3, {"bad.json:", "invalid JSON"}});
