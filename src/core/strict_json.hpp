@@ -1,15 +1,32 @@
 #pragma once
-// Strict reading of a JSON object: every key a reader asks for is remembered, and the first key
-// it never asked for is reported, so that a misspelt or misplaced field is an error naming it
-// instead of a value silently ignored. Private to src/ (nlohmann/json stays out of the public
-// headers). Used by the configuration reader (src/experiment/config.cpp) and the scenario reader
-// (src/traffic/scenario.cpp), which word the errors in their own exception types.
+// Strict reading of JSON input: the text parsed with errors naming the source and line, and an
+// object whose every key a reader asks for is remembered, so that the first key it never asked
+// for is reported and a misspelt or misplaced field is an error naming it instead of a value
+// silently ignored. Private to src/ (nlohmann/json stays out of the public headers). Used by the
+// configuration reader (src/experiment/config.cpp) and the scenario reader
+// (src/traffic/scenario.cpp), which word the errors of unknown keys in their own exception types.
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 
+#include "safelane/core/error.hpp"
+
 namespace safelane::detail {
+
+/// `text` parsed; bad JSON is an InputError naming `source` and the line of the error.
+inline nlohmann::json ParseJsonText(const std::string& text, const std::string& source) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    long line = 1;  // the parser reports a byte offset
+    for (std::size_t i = 0; i < std::min<std::size_t>(e.byte, text.size()); ++i) line += text[i] == '\n';
+    throw InputError(source, line, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. out_of_range 406: a number too large for a double (1e999)
+    throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
+  }
+}
 
 class StrictJsonObject {
  public:

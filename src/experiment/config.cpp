@@ -309,27 +309,15 @@ std::vector<std::string> ConfigFile::SectionNames() const {
 
 std::string DefaultConfigText(const std::string& section) { return DefaultConfig(section).dump(2); }
 
+// A plain configuration file, or the configuration recorded in a result or a model file.
 ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
-  ConfigFile f;
-  f.path = source;
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // byte offset -> line
-    long line = 1;
-    for (std::size_t i = 0; i < text.size() && i < e.byte; ++i)
-      if (text[i] == '\n') ++line;
-    throw InputError(source, line, std::string("invalid JSON: ") + e.what());
-  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large for a double (1e999)
-    throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
-  }
-  // A result file: its recorded configuration.
-  if (root.is_object() && root.contains("config") && root.contains("provenance")) {
+  json root = detail::ParseJsonText(text, source);
+  bool recorded = false;
+  if (root.is_object() && root.contains("config") && root.contains("provenance")) {  // a result file
     json cfg = root["config"];
     if (!cfg.is_object()) throw InputError(source, 0, "config: the recorded configuration must be an object");
     root = std::move(cfg);
-    f.recorded = true;
+    recorded = true;
   } else if (root.is_object() && root.contains("content") && root["content"].is_object() &&
              root["content"].contains("training") && root["content"]["training"].is_object()) {
     // A model file (prediction/model.hpp): the training record's configuration.
@@ -337,9 +325,10 @@ ConfigFile ParseConfigText(const std::string& text, const std::string& source) {
     if (!training.contains("config") || !training["config"].is_object())
       throw InputError(source, 0, "content.training.config: this model file records no configuration (trained before it was recorded)");
     root = json(training["config"]);
-    f.recorded = true;
+    recorded = true;
   }
-  f.sections = std::make_shared<const ConfigSections>(ConfigSections{std::move(root)});
+  ConfigFile f = ConfigFileOf(source, std::move(root));
+  f.recorded = recorded;
   try {
     CheckAllSections(f);
   } catch (const json::exception& e) {

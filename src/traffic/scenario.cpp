@@ -294,17 +294,7 @@ Scenario ParseScenario(const json& j, const std::string& source) {
 }
 
 Scenario ParseScenarioText(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    long line = 1;
-    for (std::size_t i = 0; i < std::min<std::size_t>(e.byte, text.size()); ++i) line += text[i] == '\n';
-    throw InputError(source, line, std::string("invalid JSON: ") + e.what());
-  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large for a double
-    throw InputError(source, 0, std::string("invalid JSON: ") + e.what());
-  }
-  return ParseScenario(j, source);
+  return ParseScenario(detail::ParseJsonText(text, source), source);
 }
 
 Scenario LoadScenario(const std::string& path) {
