@@ -300,6 +300,12 @@ class MpcProblem {
   /// weaving, covering less road at the same v (it did, braking behind a truck). The dynamic
   /// model's -v_y sin psi is left out: it makes the term indefinite in (psi, v_y) (Hessian
   /// determinant -(u - v_ref)^2 at psi = 0), which cost the cold solves 30-60 % more iterations.
+  /// The factor of w_da in the change term of stage k: 1 from k = 1 on; at k = 0 (a_0 - a_prev)
+  /// first_accel_change_factor, or 0 when the first change is not penalised.
+  double AccelChangeFactor(int k) const {
+    if (k > 0) return 1.0;
+    return s_.weights.penalise_first_input_change ? s_.weights.first_accel_change_factor : 0.0;
+  }
   struct SpeedTerm {
     double value, d_speed, d_psi;
   };
@@ -341,8 +347,9 @@ class MpcProblem {
       const double dp = k == 0 ? u_prev_(0) : w[InputIndex(k - 1, kSteer)];
       const double ap = k == 0 ? u_prev_(1) : w[InputIndex(k - 1, kAccel)];
       const double c = k > 0 || q.penalise_first_input_change ? 1.0 : 0.0;
-      J += q.steering * Square(u[kSteer]) + q.accel * Square(u[kAccel]) +
-           c * (q.steering_change * Square(u[kSteer] - dp) + q.accel_change * Square(u[kAccel] - ap));
+      const double ca = AccelChangeFactor(k);
+      J += q.steering * Square(u[kSteer]) + q.accel * Square(u[kAccel]) + c * q.steering_change * Square(u[kSteer] - dp) +
+           ca * q.accel_change * Square(u[kAccel] - ap);
     }
     if (soft_)
       for (int j = 0; j < n_safety_; ++j) {
@@ -374,7 +381,7 @@ class MpcProblem {
       const double ap = k == 0 ? u_prev_(1) : w[InputIndex(k - 1, kAccel)];
       const double c = k > 0 || q.penalise_first_input_change ? 1.0 : 0.0;
       const double dd = 2.0 * c * q.steering_change * (u[kSteer] - dp);
-      const double da = 2.0 * c * q.accel_change * (u[kAccel] - ap);
+      const double da = 2.0 * AccelChangeFactor(k) * q.accel_change * (u[kAccel] - ap);
       g[kSteer] += 2.0 * q.steering * u[kSteer] + dd;
       g[kAccel] += 2.0 * q.accel * u[kAccel] + da;
       if (k > 0) {
@@ -846,8 +853,9 @@ class MpcProblem {
     for (int k = 0; k < N_; ++k) {
       // u_k enters the change terms of k and k + 1 (k = 0: only if that term is penalised)
       const double nd = (k + 1 < N_ ? 1.0 : 0.0) + (k > 0 || q.penalise_first_input_change ? 1.0 : 0.0);
+      const double nda = (k + 1 < N_ ? AccelChangeFactor(k + 1) : 0.0) + AccelChangeFactor(k);
       AddCost(InputIndex(k, kSteer), InputIndex(k, kSteer), 2.0 * q.steering + nd * 2.0 * q.steering_change);
-      AddCost(InputIndex(k, kAccel), InputIndex(k, kAccel), 2.0 * q.accel + nd * 2.0 * q.accel_change);
+      AddCost(InputIndex(k, kAccel), InputIndex(k, kAccel), 2.0 * q.accel + nda * 2.0 * q.accel_change);
       if (k > 0) {
         AddCost(InputIndex(k, kSteer), InputIndex(k - 1, kSteer), -2.0 * q.steering_change);
         AddCost(InputIndex(k, kAccel), InputIndex(k - 1, kAccel), -2.0 * q.accel_change);

@@ -17,6 +17,7 @@ void MpcWeights::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(accel, prefix + ".accel");
   detail::RequireNonNegative(steering_change, prefix + ".steering_change");
   detail::RequireNonNegative(accel_change, prefix + ".accel_change");
+  detail::RequireNonNegative(first_accel_change_factor, prefix + ".first_accel_change_factor");
   detail::RequireNonNegative(terminal_factor, prefix + ".terminal_factor");
 }
 

@@ -137,6 +137,7 @@ MpcSettings AllConstraintsOn(MpcSettings s, int horizon) {
   s.horizon_steps = horizon;
   s.max_steering_rate_radps = 0.4;
   s.max_accel_rate_mps3 = 10.0;
+  s.weights.first_accel_change_factor = 4.0;  // the k = 0 change term weighted apart
   s.max_lateral_accel_mps2 = 4.0;
   s.weights.terminal_factor = 1.0;
   return s;

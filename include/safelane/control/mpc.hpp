@@ -57,6 +57,10 @@ struct MpcWeights {
   double accel_change = 1.0;     ///< w_da, per step [s^4/m^2]
   double terminal_factor = 0.0;  ///< multiplies the state weights at k = N (0: no terminal cost)
   bool penalise_first_input_change = true;  ///< include the k = 0 terms (u_0 - u_prev)
+  /// Multiplies w_da in the k = 0 term, (a_0 - a_prev)^2: the change of the command that is
+  /// applied. Above 1 it filters the step a changed forecast asks of the applied command while
+  /// the plan behind it may still change its acceleration at w_da (docs/closed-loop.md, "Jerk").
+  double first_accel_change_factor = 1.0;
   void Validate(const std::string& prefix = "weights") const;
 
   /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
@@ -73,6 +77,7 @@ struct MpcWeights {
     v("accel_change", s.accel_change);
     v("terminal_factor", s.terminal_factor);
     v("penalise_first_input_change", s.penalise_first_input_change);
+    v("first_accel_change_factor", s.first_accel_change_factor);
   }
 };
 
