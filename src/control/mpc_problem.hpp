@@ -347,9 +347,9 @@ class MpcProblem {
       const double dp = k == 0 ? u_prev_(0) : w[InputIndex(k - 1, kSteer)];
       const double ap = k == 0 ? u_prev_(1) : w[InputIndex(k - 1, kAccel)];
       const double c = k > 0 || q.penalise_first_input_change ? 1.0 : 0.0;
-      const double ca = AccelChangeFactor(k);
-      J += q.steering * Square(u[kSteer]) + q.accel * Square(u[kAccel]) + c * q.steering_change * Square(u[kSteer] - dp) +
-           ca * q.accel_change * Square(u[kAccel] - ap);
+      const double fa = k > 0 ? 1.0 : q.first_accel_change_factor;  // c * fa = AccelChangeFactor(k)
+      J += q.steering * Square(u[kSteer]) + q.accel * Square(u[kAccel]) +
+           c * (q.steering_change * Square(u[kSteer] - dp) + fa * q.accel_change * Square(u[kAccel] - ap));
     }
     if (soft_)
       for (int j = 0; j < n_safety_; ++j) {
