@@ -1,6 +1,8 @@
 // `safelane evaluate`: RMSE at 1..5 s, ADE, FDE (and lane-change intention metrics for the
 // intention model) of a predictor ("cv", "ca", a shipped model name or a model file) on a
-// split of an NGSIM data set; prints a table and writes JSON with provenance.
+// split of an NGSIM data set; prints a table and writes JSON with provenance, and with
+// --forecasts every window's features, truth and forecast (docs/prediction.md, "Window forecasts").
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -19,7 +21,7 @@ namespace safelane::cli {
 namespace {
 
 struct EvaluateOptions {
-  std::string data, model, split = "test", json, shard;
+  std::string data, model, split = "test", json, shard, forecasts;
   bool quiet = false;
   ProtocolOptions protocol;  ///< --config's protocol section (for cv and ca; a network uses its own)
   std::shared_ptr<ConfigState> config;
@@ -45,7 +47,16 @@ int RunEvaluate(const EvaluateOptions& o) {
   if (!shard.whole() && o.json.empty()) throw InvalidParameter("--shard", "needs --json FILE (the shard's partial result)");
   eo.shard_index = shard.index;
   eo.shard_count = shard.count;
+  std::string forecasts;  // the --forecasts CSV, written after the evaluation succeeded
+  if (!o.forecasts.empty()) {
+    forecasts = WindowForecastCsvHeader(data.options.history_steps, data.options.future_steps);
+    eo.on_window = [&forecasts](const WindowForecast& f) { AppendWindowForecastCsv(f, forecasts); };
+  }
   const EvaluationResult r = Evaluate(*predictor, data, split, eo);
+  if (!o.forecasts.empty()) {
+    WriteFileAtomically(o.forecasts, [&](std::ostream& os) { os << forecasts; });
+    if (!o.quiet) std::cout << "wrote " << o.forecasts << " (" << r.samples << " windows)\n";
+  }
   if (!o.quiet) std::cout << (shard.whole() ? "" : "shard " + shard.ToString() + " (partial): ") << FormatEvaluationTable(r);
   if (!o.json.empty()) {
     // What makes two shards one evaluation. The effective protocol (a network's own, else the
@@ -85,9 +96,14 @@ static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner&
   sub->add_option("--json", opts->json, "Write the metrics as JSON to this file")->check(kWritableFile);
   sub->add_option("--shard", opts->shard,
                   "Evaluate shard I of N (tracks with vehicle id mod N == I); --json gets its partial sums for 'safelane merge'");
+  sub->add_option("--forecasts", opts->forecasts,
+                  "Write every evaluated window as a CSV row: its network input features, present state, true and "
+                  "predicted future (docs/prediction.md, \"Window forecasts\")")
+      ->check(kWritableFile);
   AddVerbosityFlags(sub, opts->quiet);
   sub->footer(HelpFooter(
       "  safelane evaluate --data ../shared/data/ngsim-us101-subset/tracks --model lstm-ngsim --json lstm.json\n"
+      "  safelane evaluate --data tracks/ --model lstm-ngsim --forecasts windows.csv\n"
       "  safelane evaluate --data trajectories-0750am-0805am.csv --model cv --split all\n"
       "  safelane evaluate --data tracks/ --model my-lstm.json --json my.json\n"
       "  for i in 0 1 2; do safelane evaluate --data tracks/ --model lstm-ngsim --shard $i/3 --json e$i.json; done\n"

@@ -143,17 +143,40 @@ void AccumulateTrajectoryErrors(const Predictor& predictor, const Dataset& d, in
       const ProcessedTrack& t = d.tracks[w.track];
       const TrajectoryPoint& p0 = t.samples[w.present].state;
       const Trajectory& tr = pred[i - s].trajectory;
+      const TrajectoryPoint& present = scene.agents[i - s].present().state;
       double sum = 0;
       for (int k = 0; k < N; ++k) {
         const TrajectoryPoint& truth = t.samples[w.present + 1 + k].state;
-        const double ex = tr[k].x_m - (truth.x_m - p0.x_m + scene.agents[i - s].present().state.x_m);
-        const double ey = tr[k].y_m - (truth.y_m - p0.y_m + scene.agents[i - s].present().state.y_m);
+        const double ex = tr[k].x_m - (truth.x_m - p0.x_m + present.x_m);
+        const double ey = tr[k].y_m - (truth.y_m - p0.y_m + present.y_m);
         const double e2 = ex * ex + ey * ey;
         sums.squared_error_m2[k] += e2;
         sum += std::sqrt(e2);
         if (k == N - 1) sums.fde_sum_m += std::sqrt(e2);
       }
       sums.ade_sum_m += sum / N;
+      if (o.on_window) {
+        WindowForecast f;
+        f.vehicle_id = t.vehicle_id;
+        f.frame = t.frames[w.present];
+        f.split = t.split;
+        f.present = present;
+        // The features the network predictors compute from this agent (ResampleHistory keeps
+        // samples that lie on the grid as they are).
+        const std::vector<HistorySample> h = ResampleHistory(scene.agents[i - s], H, d.options.sample_period_s());
+        f.features.resize(static_cast<std::size_t>(H) * kFeatureCount);
+        HistoryFeatures(h.data(), H, highway, f.features.data());
+        f.truth_m.resize(2 * N);
+        f.forecast_m.resize(2 * N);
+        for (int k = 0; k < N; ++k) {
+          const TrajectoryPoint& truth = t.samples[w.present + 1 + k].state;
+          f.truth_m[2 * k] = truth.x_m - p0.x_m;
+          f.truth_m[2 * k + 1] = truth.y_m - p0.y_m;
+          f.forecast_m[2 * k] = tr[k].x_m - present.x_m;
+          f.forecast_m[2 * k + 1] = tr[k].y_m - present.y_m;
+        }
+        o.on_window(f);
+      }
     }
   }
   sums.samples = static_cast<long>(windows.size());
@@ -251,6 +274,38 @@ std::string EvaluationToJsonText(const EvaluationResult& r) {
   return j.dump();
 }
 
+std::string WindowForecastCsvHeader(int history_steps, int future_steps) {
+  std::string h = "vehicle_id,frame,split,x_m,y_m,heading_rad,speed_mps,accel_mps2";
+  for (int k = 0; k < history_steps; ++k)
+    for (const char* name : FeatureNames()) h += ",f" + std::to_string(k) + "_" + name;
+  for (const char* what : {"true", "pred"})
+    for (int k = 1; k <= future_steps; ++k) {
+      const std::string n = std::to_string(k);
+      h += std::string(",") + what + "_dx" + n + "_m," + what + "_dy" + n + "_m";
+    }
+  return h + "\n";
+}
+
+void AppendWindowForecastCsv(const WindowForecast& f, std::string& out) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%d,%ld,", f.vehicle_id, f.frame);
+  out += buf;
+  out += ToString(f.split);
+  for (double v : {f.present.x_m, f.present.y_m, f.present.heading_rad, f.present.speed_mps, f.present.accel_mps2}) {
+    std::snprintf(buf, sizeof buf, ",%.17g", v);
+    out += buf;
+  }
+  for (float v : f.features) {
+    std::snprintf(buf, sizeof buf, ",%.9g", static_cast<double>(v));
+    out += buf;
+  }
+  for (const std::vector<double>* values : {&f.truth_m, &f.forecast_m})
+    for (double v : *values) {
+      std::snprintf(buf, sizeof buf, ",%.9g", v);
+      out += buf;
+    }
+  out += '\n';
+}
 
 std::string FormatEvaluationTable(const EvaluationResult& r) {
   std::ostringstream os;

@@ -8,6 +8,7 @@
 //    change, the last 5 Hz sample at or before (crossing time - L), plus every lane-keeping
 //    sample with no crossing within keep_margin_s before or after it; predicted class =
 //    the most probable of keep/left/right; accuracy, precision and recall of left and right.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,20 @@
 #include "safelane/prediction/predictor.hpp"
 
 namespace safelane {
+
+/// One trajectory window of an evaluation and the predictor's answer for it, as the metrics
+/// see it (docs/prediction.md, "Window forecasts"): the network input features of its history
+/// (HistoryFeatures of the window's samples, as the network predictors compute them), the
+/// present state, and the true and predicted future positions relative to the present.
+struct WindowForecast {
+  int vehicle_id = 0;
+  long frame = 0;                  ///< Frame_ID of the present sample
+  Split split = Split::kTrain;
+  TrajectoryPoint present;         ///< the present state; t_s = 0
+  std::vector<float> features;     ///< history_steps x kFeatureCount, step-major, oldest step first
+  std::vector<double> truth_m;     ///< future_steps x 2: (x_k - x_0, y_k - y_0), k = 1 .. future_steps
+  std::vector<double> forecast_m;  ///< the same for the predicted positions at t_k = k * sample period
+};
 
 struct EvaluationOptions {
   std::vector<double> horizons_s = {1, 2, 3, 4, 5};
@@ -25,6 +40,9 @@ struct EvaluationOptions {
   /// (every window and lane change of a track stays in one shard). 0 of 1 = everything.
   int shard_index = 0;
   int shard_count = 1;
+  /// When set, called for every trajectory window the metrics use, in their order (the
+  /// `evaluate --forecasts` export).
+  std::function<void(const WindowForecast&)> on_window;
 };
 
 /// What an evaluation adds up: sums over samples, which add exactly over disjoint sets of
@@ -73,6 +91,14 @@ EvaluationResult FinishEvaluation(const EvaluationSums& sums, const std::vector<
 /// intention, intention.{lead_times_s, accuracy, precision_left, recall_left, precision_right,
 /// recall_right, samples, left_changes, right_changes, keep_samples} (arrays over the lead times).
 std::string EvaluationToJsonText(const EvaluationResult& r);
+/// The --forecasts CSV (docs/prediction.md, "Window forecasts"): the header line
+/// vehicle_id,frame,split,x_m,y_m,heading_rad,speed_mps,accel_mps2, then f{k}_{feature} for the
+/// history steps k = 0 (oldest) .. history_steps - 1 (the present) and FeatureNames(), then
+/// true_dx{k}_m,true_dy{k}_m and pred_dx{k}_m,pred_dy{k}_m for k = 1 .. future_steps.
+std::string WindowForecastCsvHeader(int history_steps, int future_steps);
+/// Appends one row: the state with 17 significant digits (exact), features (floats) and
+/// offsets with 9 (float-exact; offsets below 1 km to 5e-7 m).
+void AppendWindowForecastCsv(const WindowForecast& f, std::string& out);
 /// The result as a Markdown table.
 std::string FormatEvaluationTable(const EvaluationResult& r);
 
