@@ -1,7 +1,10 @@
-"""A prediction model file written from Python following docs/prediction.md ("Model files"):
-the documented checksum reproduces every shipped model's, and a tiny NIO model written with
-Python's own number formatting is read by the C++ loader (safelane simulate runs it as the
-variant tiny=FILE and records the file's SHA-256)."""
+"""Prediction model files from Python (safelane.models.model_file, docs/prediction.md "Model
+files"): the documented checksum reproduces every shipped model's, the reader accepts them, a
+content written and read back is the same, a tiny NIO model written with Python's own number
+formatting is read by the C++ loader (safelane simulate runs it as the variant tiny=FILE and
+records the file's SHA-256), and files with a wrong checksum or a missing or invalid field are
+refused by both readers with a message naming the field."""
+import copy
 import glob
 import hashlib
 import json
@@ -10,29 +13,14 @@ import subprocess
 
 import pytest
 
+from safelane.models import ModelFileError, checksum, read_model_file, write_model_file
+from safelane.models.model_file import model_file_bytes, parameter_layout, raw_member
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-FNV_OFFSET = 1469598103934665603  # docs/prediction.md: the project's offset basis
-FNV_PRIME = 1099511628211
-
-
-def fnv1a64(data):
-    h = FNV_OFFSET
-    for byte in data:
-        h ^= byte
-        h = (h * FNV_PRIME) & 0xFFFFFFFFFFFFFFFF
-    return f"{h:016x}"
-
-
-def model_file_text(content):
-    """The documented writer: content as compact JSON, its checksum over exactly those bytes."""
-    text = json.dumps(content, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
-    checksum = fnv1a64(text.encode("utf-8"))
-    return ('{"checksum_fnv1a64":"' + checksum + '","content":' + text +
-            ',"format":"safelane-prediction-model","format_version":1}\n')
 
 
 def test_the_documented_worked_example():
-    assert fnv1a64(b"{}") == "9bf65e00c699fdaf"
+    assert checksum(b"{}") == "9bf65e00c699fdaf"
 
 
 def test_documented_checksum_reproduces_the_shipped_models():
@@ -44,11 +32,27 @@ def test_documented_checksum_reproduces_the_shipped_models():
         # The bytes of the value of "content" as they stand in the file.
         begin = raw.index(b'"content":') + len(b'"content":')
         end = raw.index(b',"format":"safelane-prediction-model"')
-        assert fnv1a64(raw[begin:end]) == stored, path
+        assert raw_member(raw, "content") == raw[begin:end], path
+        assert checksum(raw[begin:end]) == stored, path
         # Python's re-serialisation writes some numbers differently (17 digits in the file where
         # repr has 9), which is why the checksum is over the file's bytes, not a re-serialisation.
         again = json.dumps(json.loads(raw)["content"], sort_keys=True, separators=(",", ":"), ensure_ascii=False)
-        assert fnv1a64(again.encode("utf-8")) != stored, path
+        assert checksum(again.encode("utf-8")) != stored, path
+        content = read_model_file(path)
+        assert [(b["name"], b["rows"], b["cols"]) for b in content["parameters"]] == \
+            parameter_layout(content["kind"], content["architecture"]), path
+
+
+def test_a_content_written_and_read_back_is_the_same(tmp_path):
+    content = read_model_file(os.path.join(ROOT, "models", "lstm-sim.json"))
+    path = tmp_path / f"again-{os.getpid()}.json"
+    write_model_file(path, content)
+    raw = path.read_bytes()
+    assert read_model_file(path) == content
+    assert json.loads(raw)["checksum_fnv1a64"] == checksum(raw_member(raw, "content"))
+    assert json.loads(raw)["format"] == "safelane-prediction-model" and json.loads(raw)["format_version"] == 1
+    # written atomically: no temporary file left beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
 
 
 def tiny_nio():
@@ -78,7 +82,7 @@ def cli():
 
 def test_a_model_file_written_from_python_is_read_by_the_toolkit(tmp_path):
     model = tmp_path / f"tiny-{os.getpid()}.json"
-    model.write_bytes(model_file_text(tiny_nio()).encode("utf-8"))
+    write_model_file(model, tiny_nio())
     scenario = json.load(open(os.path.join(ROOT, "scenarios", "lane-change.json")))
     scenario["duration_s"] = 2.5  # its lane request at 2 s; the brake event at 5 s left out
     scenario["events"] = []
@@ -102,3 +106,65 @@ def test_a_model_file_written_from_python_is_read_by_the_toolkit(tmp_path):
     assert run.returncode == 3
     assert str(bad) in run.stderr and "checksum mismatch" in run.stderr
     assert not (tmp_path / "out2").exists()
+
+
+def _without(content, *keys):
+    c = copy.deepcopy(content)
+    node = c
+    for k in keys[:-1]:
+        node = node[k]
+    del node[keys[-1]]
+    return c
+
+
+def _with(content, value, *keys):
+    c = copy.deepcopy(content)
+    node = c
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+    return c
+
+
+# (what is wrong, the content, a text both readers' messages contain): each file has a valid
+# checksum of its (bad) content, so only the field check can refuse it.
+BAD_CONTENTS = [
+    ("no kind", lambda c: _without(c, "kind"), "kind"),
+    ("no encoder size", lambda c: _without(c, "architecture", "encoder_hidden"), "encoder_hidden"),
+    ("no target scale", lambda c: _without(c, "normalisation", "target_scale_m"), "target_scale_m"),
+    ("negative target scale", lambda c: _with(c, -1.0, "normalisation", "target_scale_m"), "target_scale_m"),
+    ("8 features", lambda c: _with(c, 8, "architecture", "features"), "features"),
+    ("no protocol highway", lambda c: _without(c, "protocol", "highway"), "highway"),
+    ("a weight block renamed", lambda c: _with(c, "decoder.Wx", "parameters", 2, "name"), "weight block 2"),
+    ("a weight block without values", lambda c: _without(c, "parameters", 5, "values"), "values"),
+]
+
+
+@pytest.mark.parametrize("what,change,field", BAD_CONTENTS, ids=[b[0] for b in BAD_CONTENTS])
+def test_a_bad_model_file_is_refused_by_both_readers_naming_the_field(tmp_path, what, change, field):
+    content = change(read_model_file(os.path.join(ROOT, "models", "lstm-sim.json")))
+    bad = tmp_path / f"bad-{os.getpid()}.json"
+    bad.write_bytes(model_file_bytes(content))  # model_file_bytes does not validate
+    with pytest.raises(ModelFileError) as python_error:
+        read_model_file(bad)
+    assert field in str(python_error.value) and str(bad) in str(python_error.value), what
+    with pytest.raises(ModelFileError):
+        write_model_file(tmp_path / "never.json", content)
+    assert not (tmp_path / "never.json").exists()
+    data = os.path.join(ROOT, "tests", "prediction", "data", "subset")
+    run = subprocess.run([cli(), "evaluate", "--quiet", "--data", data, "--model", str(bad)], capture_output=True, text=True)
+    assert run.returncode == 3, what
+    assert field in run.stderr and str(bad) in run.stderr, run.stderr
+
+
+def test_a_wrong_checksum_is_refused_by_both_readers(tmp_path):
+    path = os.path.join(ROOT, "models", "lstm-sim.json")
+    raw = open(path, "rb").read()
+    stored = json.loads(raw)["checksum_fnv1a64"]
+    bad = tmp_path / f"bad-checksum-{os.getpid()}.json"
+    bad.write_bytes(raw.replace(stored.encode(), b"0123456789abcdef"))
+    with pytest.raises(ModelFileError, match="checksum mismatch"):
+        read_model_file(bad)
+    data = os.path.join(ROOT, "tests", "prediction", "data", "subset")
+    run = subprocess.run([cli(), "evaluate", "--quiet", "--data", data, "--model", str(bad)], capture_output=True, text=True)
+    assert run.returncode == 3 and "checksum mismatch" in run.stderr and str(bad) in run.stderr
