@@ -41,9 +41,19 @@ endif()
 # seeded samples of known distributions: pytest with Debian's /usr/bin/python3 (scipy,
 # statsmodels; scripts/install-deps.sh installs them).
 add_test(NAME report_statistics
-  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python
+    --ignore=${CMAKE_CURRENT_SOURCE_DIR}/python/test_torch_interop.py)
 # test_model_file.py also runs the safelane program on a model file written from Python.
 set_tests_properties(report_statistics PROPERTIES LABELS unit
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
+
+# The PyTorch twins of the predictors (python/safelane/models/torch_modules.py, docs/pytorch.md)
+# against the C++ forecasts; skipped without PyTorch (python3-torch is optional), the NGSIM cases
+# without $SAFELANE_SHARED_DATA.
+add_test(NAME python_torch_interop
+  COMMAND /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_torch_interop.py)
+set_tests_properties(python_torch_interop PROPERTIES LABELS integration TIMEOUT 600
+  SKIP_REGULAR_EXPRESSION "needs PyTorch"
   ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SAFELANE_CLI=$<TARGET_FILE:safelane_cli>")
 
 # The results pages of docs/results/ are what `safelane report` makes of the result files
