@@ -62,7 +62,8 @@ def table():
     cli = lines(files(os.path.join(ROOT, "src", "cli"), (".cpp", ".hpp")))
     py = lines(files(os.path.join(ROOT, "python", "safelane"), (".py",)))
     rows.append(f"| `src/cli` | the `safelane` program: flags, calls into the library, printing | - | {cli} | all modules |")
-    rows.append(f"| `python/safelane` | `safelane report`: statistics (scipy), tables, figures | - | {py} | result files |")
+    rows.append(f"| `python/safelane` | `safelane report`: statistics (scipy), tables, figures; `safelane.models`: model files, "
+                f"window exports, PyTorch twins (docs/pytorch.md) | - | {py} | result files, model files |")
     return "\n".join(rows)
 
 

@@ -73,6 +73,13 @@ def rmse_at_seconds(pred, truth):
     return [float(np.sqrt(e2[:, 5 * h - 1].mean())) for h in range(1, 6)]
 
 
+def torch_blas():
+    """The BLAS PyTorch actually loaded: Debian's PyTorch is much slower on the reference BLAS
+    than on OpenBLAS (docs/prediction.md, "Benchmarks")."""
+    with open("/proc/self/maps") as maps:
+        return "OpenBLAS" if "openblas" in maps.read().lower() else "the reference BLAS (slow: see docs/pytorch.md)"
+
+
 def windows_per_s(fn, n, repeats=3):
     best = float("inf")
     for _ in range(repeats):
@@ -188,7 +195,7 @@ def run_example(a, out):
               f"({b['network_batch512_windows_per_s'] / t512:.1f}x); in batches of 8: C++ {b['network_batch8_windows_per_s']:,.0f}, "
               f"PyTorch {t8:,.0f} ({b['network_batch8_windows_per_s'] / t8:.1f}x); C++ PredictAll of 8 agents "
               f"(the closed loop's call) {b['predict_all_8_windows_per_s']:,.0f}; kernel {b['kernel'].split(' ')[0]}, "
-              f"PyTorch {torch.__version__}")
+              f"PyTorch {torch.__version__} on {torch_blas()}")
     else:
         print(f"no {a.bench}: inference speed not measured (--bench)")
 
@@ -197,9 +204,14 @@ def run_example(a, out):
     run([a.cli, "benchmark", "closed-loop", "--scenario", "lane-change", "--episodes", str(a.episodes),
          "--variant", f"cv,mine={path}", "--json", js], quiet=False)
     result = json.load(open(js))
-    spec = result["settings"]["variant_specs"]["mine"] if "settings" in result else None
-    if spec:
-        print(f"the sweep ran 'mine' from {spec.get('model_file', path)} ({spec.get('predictor')})")
+    spec = result["variant_specs"]["mine"]
+    assert spec["kind"] == "model-file" and spec["predictor"] == module.name
+    for name, v in result["variants"].items():
+        m = v["metrics"]
+        print(f"{name}: {v['collisions']} collisions, lane change completed {v['lane_change_completed']} of "
+              f"{v['lane_change_needed']}, median min gap {m['min_gap_m']['median']:.2f} m, closed-loop prediction "
+              f"ADE {m['prediction_ade_m']['median']:.2f} m" + (f" ({spec['predictor']}, sha256 {spec['model_sha256'][:12]}...)"
+                                                                if name == "mine" else ""))
     return 0
 
 
