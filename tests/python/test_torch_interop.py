@@ -1,7 +1,10 @@
 """PyTorch twins of the C++ predictors (safelane.models.torch_modules, docs/pytorch.md): a closed
 LSTM case that fixes the gate order; the shipped models loaded into torch give the C++ forecasts
 on the NGSIM test windows; a torch module written as a model file gives the C++ side the torch
-forecasts; weights survive a file round trip. Without PyTorch the tests skip."""
+forecasts and runs in `simulate --variant mine=FILE`; weights survive a file round trip. Without
+PyTorch the tests skip."""
+import hashlib
+import json
 import math
 import os
 import subprocess
@@ -139,6 +142,16 @@ def test_a_torch_module_written_as_a_model_file_gives_cpp_its_forecasts(tmp_path
         assert torch.equal(a.to(torch.float32), b.to(torch.float32)), name
     with torch.no_grad():
         np.testing.assert_allclose(torch_forecasts(again, cpp), mine, atol=FORECAST_TOL_M, rtol=0)
+    # and the closed loop runs it as a variant (the same NetworkPredictor as evaluate's)
+    scenario = json.load(open(os.path.join(ROOT, "scenarios", "lane-change.json")))
+    scenario["duration_s"], scenario["events"] = 2.5, []  # past its lane request at 2 s
+    (tmp_path / "short.json").write_text(json.dumps(scenario))
+    run = subprocess.run([cli(), "simulate", "--quiet", "--scenario", str(tmp_path / "short.json"), "--variant",
+                          f"mine={path}", "--out", str(tmp_path / "sim")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    spec = json.load(open(tmp_path / "sim" / "summary.json"))["settings"]["variant_specs"]["mine"]
+    assert spec["kind"] == "model-file" and spec["predictor"] == f"torch-{kind}-test"
+    assert spec["model_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def test_shipped_weights_survive_torch_and_back(tmp_path):
