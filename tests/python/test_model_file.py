@@ -135,6 +135,8 @@ BAD_CONTENTS = [
     ("negative target scale", lambda c: _with(c, -1.0, "normalisation", "target_scale_m"), "target_scale_m"),
     ("8 features", lambda c: _with(c, 8, "architecture", "features"), "features"),
     ("no protocol highway", lambda c: _without(c, "protocol", "highway"), "highway"),
+    ("a zero frame stride", lambda c: _with(c, 0, "protocol", "frame_stride"), "frame_stride"),
+    ("fractions above 1", lambda c: _with(c, 0.5, "protocol", "validation_fraction"), "validation_fraction"),
     ("a weight block renamed", lambda c: _with(c, "decoder.Wx", "parameters", 2, "name"), "weight block 2"),
     ("a weight block without values", lambda c: _without(c, "parameters", 5, "values"), "values"),
 ]

@@ -160,6 +160,39 @@ def _is_number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _validate_protocol(p, path):
+    """ProtocolOptions::Validate and HighwayParameters::Validate (src/prediction/dataset.cpp, src/core/highway.cpp)."""
+    def bad(key, why):
+        raise ModelFileError(path, f"model file has an invalid architecture: protocol.{key} {why}")
+
+    def number(key, obj=p):
+        v = obj[key]
+        if not _is_number(v) or not math.isfinite(v):
+            bad(key, f"must be a finite number, got {v!r}")
+        return v
+    for key, lo in (("frame_stride", 1), ("history_steps", 2), ("future_steps", 1)):
+        if not _is_int(p[key]) or p[key] < lo:
+            bad(key, f"must be an integer of at least {lo}, got {p[key]!r}")
+    for key in ("frame_period_s", "intention_horizon_s", "heading_window_s", "max_gap_rate_mps"):
+        if not number(key) > 0:
+            bad(key, "must be positive")
+    if number("min_lane_dwell_s") < 0:
+        bad("min_lane_dwell_s", "must not be negative")
+    if not 0.0 <= number("train_fraction") <= 1.0:
+        bad("train_fraction", "must be in [0, 1]")
+    if not 0.0 <= number("validation_fraction") <= 1.0 - p["train_fraction"]:
+        bad("validation_fraction", "must be in [0, 1 - train_fraction]")
+    if not _is_int(p["split_seed"]) or not 0 <= p["split_seed"] < 2 ** 64:
+        bad("split_seed", "must be an unsigned 64-bit integer")
+    h = p["highway"]
+    if not _is_int(h["lane_count"]) or not 1 <= h["lane_count"] <= 20:
+        bad("highway.lane_count", f"must be in [1, 20], got {h['lane_count']!r}")
+    if not number("lane_width_m", h) > 0:
+        bad("highway.lane_width_m", "must be positive")
+    number("first_lane_center_y_m", h)
+    number("reference_y_m", h)
+
+
 def validate_content(content, path="<content>"):
     """Raises ModelFileError (naming ``path`` and the field) where the C++ loader would refuse ``content``."""
     if not isinstance(content, dict):
@@ -192,6 +225,7 @@ def validate_content(content, path="<content>"):
         _field(protocol, key, "protocol", path)
     for key in HIGHWAY_FIELDS:
         _field(protocol["highway"], key, "protocol.highway", path)
+    _validate_protocol(protocol, path)
     norm = _field(content, "normalisation", "content", path)
     mean = _field(norm, "input_mean", "normalisation", path)
     std = _field(norm, "input_std", "normalisation", path)
