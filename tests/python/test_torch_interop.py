@@ -90,7 +90,7 @@ def test_closed_form_lstm_fixes_the_gate_order(tmp_path):
         np.testing.assert_allclose(out[j, :, 1], speed[j] * math.sin(heading[j]) * t + 2.0 * h, atol=1e-6)
 
 
-@pytest.mark.parametrize("model", ["lstm-ngsim", "nio-ngsim"])
+@pytest.mark.parametrize("model", ["lstm-ngsim", "nio-ngsim", "intention-ngsim"])
 def test_a_shipped_model_in_torch_gives_the_cpp_forecasts_on_the_ngsim_test_windows(tmp_path, model):
     windows = cpp_forecasts(ngsim_tracks(), model, tmp_path / f"{model}-{os.getpid()}.csv")
     assert len(windows) == 14352  # the subset's test split (docs/prediction.md)
@@ -111,15 +111,15 @@ def generated_tracks(tmp_path):
     return str(out / "tracks")
 
 
-@pytest.mark.parametrize("kind", ["lstm", "nio"])
+@pytest.mark.parametrize("kind", ["lstm", "nio", "intention"])
 def test_a_torch_module_written_as_a_model_file_gives_cpp_its_forecasts(tmp_path, kind):
     data = generated_tracks(tmp_path)
     # The windows (and their features) of the generated data, with a CV pass.
     windows = cpp_forecasts(data, "cv", tmp_path / "cv.csv", split="all")
     assert len(windows) > 1000
     torch.manual_seed(7)
-    arch = {"encoder_hidden": 16, "decoder_hidden": 12, "nio_hidden": 10, "nio_delays": 3}
-    cls = tm.LstmPredictor if kind == "lstm" else tm.NioPredictor
+    arch = {"encoder_hidden": 16, "decoder_hidden": 12, "nio_hidden": 10, "nio_delays": 3, "classifier_hidden": 8}
+    cls = {"lstm": tm.LstmPredictor, "nio": tm.NioPredictor, "intention": tm.IntentionPredictor}[kind]
     module = cls(arch, protocol=tm.protocol_of(os.path.join(MODELS, "lstm-sim.json")), name=f"torch-{kind}-test")
     f = windows.features.reshape(-1, 9).astype(np.float64)
     module.set_normalisation(f.mean(axis=0), np.maximum(f.std(axis=0), 1e-3), 1.7)
@@ -137,7 +137,7 @@ def test_a_torch_module_written_as_a_model_file_gives_cpp_its_forecasts(tmp_path
     # read back into torch: the same weights to float32 (the file holds them rounded to float)
     again = tm.from_model_file(path)
     for (name, a), (_, b) in zip(module.state_dict().items(), again.state_dict().items()):
-        if name.startswith("decoder.bias") or name.startswith("encoder.bias"):
+        if ".bias_" in name:
             continue  # the two biases are stored as their sum
         assert torch.equal(a.to(torch.float32), b.to(torch.float32)), name
     with torch.no_grad():
@@ -155,7 +155,7 @@ def test_a_torch_module_written_as_a_model_file_gives_cpp_its_forecasts(tmp_path
 
 
 def test_shipped_weights_survive_torch_and_back(tmp_path):
-    for model in ("lstm-ngsim", "nio-ngsim"):
+    for model in ("lstm-ngsim", "nio-ngsim", "intention-ngsim"):
         path = os.path.join(MODELS, model + ".json")
         out = tmp_path / f"{model}-{os.getpid()}.json"
         tm.to_model_file(tm.from_model_file(path), out)

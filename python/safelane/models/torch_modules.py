@@ -2,8 +2,8 @@
 from and to model files.
 
 ``LstmPredictor`` is ``EncoderDecoder`` of include/safelane/prediction/networks.hpp as
-``NetworkPredictor::Run`` (src/prediction/predictors.cpp) uses it, and ``NioPredictor`` is
-``NioNetwork``:
+``NetworkPredictor::Run`` (src/prediction/predictors.cpp) uses it, ``NioPredictor`` is
+``NioNetwork``, ``IntentionPredictor`` is ``IntentionClassifier`` feeding the encoder-decoder:
 
 - input: the raw features of the 16 history steps (``HistoryFeatures``: oldest first, the
   present last; ``safelane evaluate --forecasts`` exports them), standardised in float64 with
@@ -37,6 +37,36 @@ def _gate_permutation(hidden):
     """Rows of [f; i; a; o] (the file) as [i; f; g; o] (PyTorch), and back (the swap is its own inverse)."""
     h = hidden
     return torch.cat([torch.arange(h, 2 * h), torch.arange(0, h), torch.arange(2 * h, 4 * h)])
+
+
+def _blocks_of(name, layer):
+    """The model file's weight blocks NAME.W, NAME.b of an nn.LSTM or nn.Linear."""
+    with torch.no_grad():
+        if isinstance(layer, torch.nn.LSTM):
+            p = _gate_permutation(layer.hidden_size)
+            W = torch.cat([layer.weight_hh_l0.double(), layer.weight_ih_l0.double()], dim=1)[p]
+            b = (layer.bias_ih_l0.double() + layer.bias_hh_l0.double())[p]
+        else:
+            W, b = layer.weight.double(), layer.bias.double()
+        return [mf.make_weight_block(name + ".W", W), mf.make_weight_block(name + ".b", b.unsqueeze(1))]
+
+
+def _load_blocks(content, name, layer):
+    """Sets an nn.LSTM or nn.Linear from the blocks NAME.W, NAME.b of a model file's content."""
+    W = torch.tensor(mf.weight_block(content, name + ".W"), dtype=torch.float64)
+    b = torch.tensor(mf.weight_block(content, name + ".b"), dtype=torch.float64)[:, 0]
+    with torch.no_grad():
+        if isinstance(layer, torch.nn.LSTM):
+            H = layer.hidden_size
+            p = _gate_permutation(H)
+            W, b = W[p], b[p]
+            layer.weight_hh_l0.copy_(W[:, :H])
+            layer.weight_ih_l0.copy_(W[:, H:])
+            layer.bias_ih_l0.copy_(b)
+            layer.bias_hh_l0.zero_()
+        else:
+            layer.weight.copy_(W)
+            layer.bias.copy_(b)
 
 
 class _Predictor(torch.nn.Module):
@@ -119,33 +149,16 @@ class LstmPredictor(_Predictor):
         d, _ = self.decoder(ctx)
         return self.output(d)
 
+    def layers(self):
+        """(name in the file, layer) in file order."""
+        return [("encoder", self.encoder), ("decoder", self.decoder), ("output", self.output)]
+
     def weight_blocks(self):
-        blocks = []
-        for prefix, lstm in (("encoder", self.encoder), ("decoder", self.decoder)):
-            H = lstm.hidden_size
-            p = _gate_permutation(H)
-            with torch.no_grad():
-                W = torch.cat([lstm.weight_hh_l0.double(), lstm.weight_ih_l0.double()], dim=1)[p]
-                b = (lstm.bias_ih_l0.double() + lstm.bias_hh_l0.double())[p]
-            blocks += [mf.make_weight_block(prefix + ".W", W), mf.make_weight_block(prefix + ".b", b.unsqueeze(1))]
-        with torch.no_grad():
-            blocks += [mf.make_weight_block("output.W", self.output.weight.double()),
-                       mf.make_weight_block("output.b", self.output.bias.double().unsqueeze(1))]
-        return blocks
+        return [b for name, layer in self.layers() for b in _blocks_of(name, layer)]
 
     def load_weight_blocks(self, content):
-        with torch.no_grad():
-            for prefix, lstm in (("encoder", self.encoder), ("decoder", self.decoder)):
-                H = lstm.hidden_size
-                p = _gate_permutation(H)
-                W = torch.tensor(mf.weight_block(content, prefix + ".W"), dtype=torch.float64)[p]
-                b = torch.tensor(mf.weight_block(content, prefix + ".b"), dtype=torch.float64)[p, 0]
-                lstm.weight_hh_l0.copy_(W[:, :H])
-                lstm.weight_ih_l0.copy_(W[:, H:])
-                lstm.bias_ih_l0.copy_(b)
-                lstm.bias_hh_l0.zero_()
-            self.output.weight.copy_(torch.tensor(mf.weight_block(content, "output.W"), dtype=torch.float64))
-            self.output.bias.copy_(torch.tensor(mf.weight_block(content, "output.b"), dtype=torch.float64)[:, 0])
+        for name, layer in self.layers():
+            _load_blocks(content, name, layer)
 
 
 class NioPredictor(_Predictor):
@@ -163,27 +176,52 @@ class NioPredictor(_Predictor):
         y = self.output(torch.tanh(self.hidden(tdl)))
         return y.reshape(x.shape[0], self.architecture["future_steps"], 2)
 
+    def layers(self):
+        return [("nio.hidden", self.hidden), ("nio.output", self.output)]
+
     def weight_blocks(self):
-        with torch.no_grad():
-            return [mf.make_weight_block("nio.hidden.W", self.hidden.weight.double()),
-                    mf.make_weight_block("nio.hidden.b", self.hidden.bias.double().unsqueeze(1)),
-                    mf.make_weight_block("nio.output.W", self.output.weight.double()),
-                    mf.make_weight_block("nio.output.b", self.output.bias.double().unsqueeze(1))]
+        return [b for name, layer in self.layers() for b in _blocks_of(name, layer)]
 
     def load_weight_blocks(self, content):
-        with torch.no_grad():
-            for layer, name in ((self.hidden, "nio.hidden"), (self.output, "nio.output")):
-                layer.weight.copy_(torch.tensor(mf.weight_block(content, name + ".W"), dtype=torch.float64))
-                layer.bias.copy_(torch.tensor(mf.weight_block(content, name + ".b"), dtype=torch.float64)[:, 0])
+        for name, layer in self.layers():
+            _load_blocks(content, name, layer)
 
 
-_KINDS = {"lstm": LstmPredictor, "nio": NioPredictor}
+class IntentionPredictor(LstmPredictor):
+    """The "intention" model kind: an LSTM classifier (softmax over keep, left, right) on the same
+    history, and the encoder-decoder whose decoder input is the encoder's last state followed by
+    the three probabilities (IntentionClassifier and EncoderDecoder with a condition)."""
+
+    def __init__(self, architecture=None, normalisation=None, protocol=None, name="torch-intention"):
+        super().__init__(architecture, normalisation, protocol, name)
+        a = self.architecture
+        self.kind = "intention"
+        self.classifier_lstm = torch.nn.LSTM(a["features"], a["classifier_hidden"], batch_first=True)
+        self.classifier_output = torch.nn.Linear(a["classifier_hidden"], mf.INTENTION_CLASSES)
+        self.decoder = torch.nn.LSTM(a["encoder_hidden"] + mf.INTENTION_CLASSES, a["decoder_hidden"], batch_first=True)
+
+    def intentions(self, x):
+        """Normalised input (B, history, 9) -> (B, 3) probabilities of keep, left, right."""
+        _, (h, _) = self.classifier_lstm(x)
+        return torch.softmax(self.classifier_output(h[-1]), dim=1)
+
+    def network(self, x):
+        _, (h, _) = self.encoder(x)
+        ctx = torch.cat([h[-1], self.intentions(x)], dim=1).unsqueeze(1).expand(-1, self.architecture["future_steps"], -1)
+        d, _ = self.decoder(ctx)
+        return self.output(d)
+
+    def layers(self):
+        return [("classifier.lstm", self.classifier_lstm), ("classifier.output", self.classifier_output)] + super().layers()
+
+
+_KINDS = {"lstm": LstmPredictor, "nio": NioPredictor, "intention": IntentionPredictor}
 
 
 def from_content(content, path="<content>"):
-    """A torch module holding the weights of a model file's ``content`` (kinds lstm and nio)."""
+    """A torch module holding the weights of a model file's ``content`` (every kind)."""
     if content.get("kind") not in _KINDS:
-        raise mf.ModelFileError(path, f"kind '{content.get('kind')}' has no PyTorch twin here (lstm, nio)")
+        raise mf.ModelFileError(path, f"kind '{content.get('kind')}' has no PyTorch twin here (lstm, nio, intention)")
     arch = {k: content["architecture"][k] for k in DEFAULT_ARCHITECTURE}
     module = _KINDS[content["kind"]](arch, content["normalisation"], content["protocol"], content["name"])
     module.training_info, module.metrics = content.get("training", {}), content.get("metrics", {})
@@ -192,7 +230,7 @@ def from_content(content, path="<content>"):
 
 
 def from_model_file(path):
-    """Reads (and checks) the model file at ``path`` into an LstmPredictor or NioPredictor."""
+    """Reads (and checks) the model file at ``path`` into an LstmPredictor, NioPredictor or IntentionPredictor."""
     return from_content(mf.read_model_file(path), os.fspath(path))
 
 
