@@ -1,7 +1,7 @@
 // Inference speed of one model file on the windows of an NGSIM split, in the C++ (one thread):
 // the network alone (normalisation and the float32 network, batches of 512 and of 8) and the
 // whole Predictor interface (PredictAll: resampling, features, network, trajectory; scenes of
-// 512 agents as `safelane evaluate` makes them, and of 8 as in the closed loop). The windows are
+// 512 vehicles as `safelane evaluate` makes them, and of 8 as in the closed loop). The windows are
 // those of `safelane evaluate --forecasts` for the same split, in the same order, so that
 // examples/python/torch_lstm.py times PyTorch on exactly these batches (docs/pytorch.md).
 // Prints one JSON line of windows per second.
@@ -35,7 +35,7 @@ double WindowsPerSecond(const std::function<void()>& fn, std::size_t windows, in
   return static_cast<double>(windows) / best;
 }
 
-// The history of window (track, present) as an agent whose present is at t = 0 (as Evaluate does).
+// The history of window (track, present) as a vehicle history whose present is at t = 0 (as Evaluate does).
 AgentHistory WindowAgent(const ProcessedTrack& t, int present, int steps) {
   AgentHistory a;
   a.id = t.vehicle_id;

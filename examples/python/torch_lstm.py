@@ -177,7 +177,7 @@ def run_example(a, out):
 
     # Speed on the same test windows, same machine, one thread each: the C++ network (batches of
     # 512 and of 8, normalisation included) and its Predictor interface (PredictAll on scenes of 8
-    # agents, the closed loop's call: resampling, features, network, trajectory), from
+    # vehicles, the closed loop's call: resampling, features, network, trajectory), from
     # bench_model_windows, against PyTorch's normalisation and network on the same batches.
     if os.path.exists(a.bench):
         b = json.loads(run([a.bench, "--data", a.data, "--model", path, "--split", "test"]).stdout)
@@ -193,7 +193,7 @@ def run_example(a, out):
         print(f"inference on the {len(cpp)} test windows, one thread, windows/s: network in batches of 512: "
               f"C++ {b['network_batch512_windows_per_s']:,.0f}, PyTorch {t512:,.0f} "
               f"({b['network_batch512_windows_per_s'] / t512:.1f}x); in batches of 8: C++ {b['network_batch8_windows_per_s']:,.0f}, "
-              f"PyTorch {t8:,.0f} ({b['network_batch8_windows_per_s'] / t8:.1f}x); C++ PredictAll of 8 agents "
+              f"PyTorch {t8:,.0f} ({b['network_batch8_windows_per_s'] / t8:.1f}x); C++ PredictAll of 8 vehicles "
               f"(the closed loop's call) {b['predict_all_8_windows_per_s']:,.0f}; kernel {b['kernel'].split(' ')[0]}, "
               f"PyTorch {torch.__version__} on {torch_blas()}")
     else:

@@ -161,7 +161,7 @@ void AccumulateTrajectoryErrors(const Predictor& predictor, const Dataset& d, in
         f.frame = t.frames[w.present];
         f.split = t.split;
         f.present = present;
-        // The features the network predictors compute from this agent (ResampleHistory keeps
+        // The features the network predictors compute from this history (ResampleHistory keeps
         // samples that lie on the grid as they are).
         const std::vector<HistorySample> h = ResampleHistory(scene.agents[i - s], H, d.options.sample_period_s());
         f.features.resize(static_cast<std::size_t>(H) * kFeatureCount);
