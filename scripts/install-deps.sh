@@ -11,6 +11,7 @@ packages=(
   catch2 libbenchmark-dev                            # tests, benchmarks
   python3-matplotlib                                 # figures (/usr/bin/python3)
   python3-scipy python3-statsmodels python3-pytest   # safelane report's statistics and their tests
+  pybind11-dev                                       # the compiled Python module of python/safelane
   libopenmpi-dev openmpi-bin                         # MPI mode of benchmark closed-loop (optional at build time)
   clang-14 libclang-rt-14-dev                        # libFuzzer harnesses (tests/fuzz, CI's fuzz step)
   slurm-wlm munge                                    # the Slurm job-array test (tests/cluster, scripts/slurm)
