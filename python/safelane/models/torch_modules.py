@@ -115,6 +115,14 @@ class _Predictor(torch.nn.Module):
         r = torch.as_tensor(truth_m, dtype=torch.float64) - self.cv_offsets(speed_mps, heading_rad)
         return (r / self.target_scale_m).to(self.dtype_of_weights())
 
+    def weight_blocks(self):
+        """The weight blocks of every layer (layers(): name in the file, layer), in file order."""
+        return [b for name, layer in self.layers() for b in _blocks_of(name, layer)]
+
+    def load_weight_blocks(self, content):
+        for name, layer in self.layers():
+            _load_blocks(content, name, layer)
+
     def forward(self, features, speed_mps, heading_rad):
         """Future positions relative to the present (B, future, 2), float64, as NetworkPredictor::Run."""
         y = self.network(self.normalise(features)).to(torch.float64)
@@ -153,13 +161,6 @@ class LstmPredictor(_Predictor):
         """(name in the file, layer) in file order."""
         return [("encoder", self.encoder), ("decoder", self.decoder), ("output", self.output)]
 
-    def weight_blocks(self):
-        return [b for name, layer in self.layers() for b in _blocks_of(name, layer)]
-
-    def load_weight_blocks(self, content):
-        for name, layer in self.layers():
-            _load_blocks(content, name, layer)
-
 
 class NioPredictor(_Predictor):
     """The "nio" model kind: time-delay feed-forward network (see the module's docstring)."""
@@ -178,13 +179,6 @@ class NioPredictor(_Predictor):
 
     def layers(self):
         return [("nio.hidden", self.hidden), ("nio.output", self.output)]
-
-    def weight_blocks(self):
-        return [b for name, layer in self.layers() for b in _blocks_of(name, layer)]
-
-    def load_weight_blocks(self, content):
-        for name, layer in self.layers():
-            _load_blocks(content, name, layer)
 
 
 class IntentionPredictor(LstmPredictor):
