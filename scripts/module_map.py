@@ -61,6 +61,7 @@ def table():
         rows.append(f"| `{m}` | {WHAT[m]} | {h} | {s} | {', '.join(deps(m)) or '-'} |")
     cli = lines(files(os.path.join(ROOT, "src", "cli"), (".cpp", ".hpp")))
     report = lines(files(os.path.join(ROOT, "python", "safelane", "report"), (".py",)))
+    report += lines(files(os.path.join(ROOT, "python", "safelane", "models"), (".py",)))
     package = os.path.join(ROOT, "python", "safelane")
     bindings = lines(files(os.path.join(ROOT, "python", "bindings"), (".cpp", ".hpp")))
     bindings += lines([os.path.join(package, x) for x in os.listdir(package) if x.endswith(".py")])
@@ -68,7 +69,8 @@ def table():
     rows.append(f"| `python/bindings`, `python/safelane/*.py` | the Python package: the library from Python (pybind11 "
                 f"module `safelane._core`: scenarios, simulate, predictors in Python as variants, sweeps, data sets, "
                 f"one MPC solve; [docs/python.md](python.md)) | - | {bindings} | all modules |")
-    rows.append(f"| `python/safelane/report` | `safelane report`: statistics (scipy), tables, figures | - | {report} | result files |")
+    rows.append(f"| `python/safelane/report`, `python/safelane/models` | `safelane report`: statistics (scipy), tables, figures; "
+                f"`safelane.models`: model files, window exports, PyTorch twins (docs/pytorch.md) | - | {report} | result files, model files |")
     return "\n".join(rows)
 
 
