@@ -59,10 +59,9 @@ struct LaneChangeDecisionOptions {
   /// h of FollowingSpeed: the gap aimed at is the Gipps distance plus h times the ego's speed
   /// (project choice). At h = 0, the safe distance itself, a follower rests where its keep-behind
   /// constraint binds: the moment the leader's forecast speed drops at a braking onset the
-  /// constraint is violated and the command jumps (CV-MPC 0 to -3.1 m/s^2 in one step, LSTM-MPC
-  /// to -6): the RMS jerk of LSTM-, NIO- and CV-MPC in the emergency-braking family was 1.9-2.0x
-  /// the oracle's. With 0.6 s the gap has room for the first tenths of a second of the braking
-  /// and the command ramps (docs/closed-loop.md, "Jerk").
+  /// constraint is violated and the command jumps in one step. With a margin the gap has room
+  /// for the first tenths of a second of the braking and the command ramps into it (the choice
+  /// of 0.6 s and what it costs in time: docs/closed-loop.md, "Jerk").
   double follow_time_margin_s = 0.6;
   void Validate(const std::string& prefix = "decision") const;
 

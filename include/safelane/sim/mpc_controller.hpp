@@ -59,10 +59,10 @@ struct MpcControllerOptions {
   double max_plausible_speed_mps = 80.0;
   /// A predicted track is also rejected (replaced likewise) when it goes back along the road by
   /// more than this from the farthest point it has reached, the observed present included: no
-  /// vehicle of the scenarios reverses. NIO-sim's forecasts of a truck braking to 1 m/s went
-  /// back up to 8 m toward the ego (while forecasting positive speeds), and NIO-MPC braked at
-  /// -6 m/s^2 for a vehicle that was about to drive on (docs/closed-loop.md, "Jerk"). Project
-  /// choice: above the few centimetres a network's positions wiggle by at a standstill.
+  /// vehicle of the scenarios reverses, yet a network's forecast of a vehicle braking to a crawl
+  /// can go back toward the ego, and the MPC then brakes for a vehicle about to drive on
+  /// (docs/closed-loop.md, "Jerk"). Project choice: above the few centimetres a network's
+  /// positions wiggle by at a standstill.
   double max_plausible_reversal_m = 1.0;
   /// The decision layer's rules (gap acceptance, abort, point of no return, corridor, car
   /// following: safelane/planning/lane_change_decision.hpp); in files, fields of this section.
