@@ -67,6 +67,7 @@ py::dict TimeseriesColumns(const std::vector<StepRecord>& steps) {
   text("decision_rule", [](const StepRecord& s) { return s.decision_rule; });
   number("thw_s", [](const StepRecord& s) { return s.thw_s; });
   number("drac_mps2", [](const StepRecord& s) { return s.drac_mps2; });
+  integer("followers_ignored", [](const StepRecord& s) { return s.followers_ignored; });
   return out;
 }
 

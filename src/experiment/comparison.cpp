@@ -216,6 +216,7 @@ void CopyControllerLog(const MpcStepLog& l, StepRecord& s) {
   s.attempts = l.stats.attempts;
   s.obstacles_in_nlp = l.stats.obstacles_in_nlp;
   s.obstacles_omitted = l.stats.obstacles_omitted;
+  s.followers_ignored = l.followers_ignored;
   s.reference_speed_mps = l.reference_speed_mps;
   s.last_start = l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
   s.mpc_status = ToString(l.stats.status);
@@ -474,17 +475,17 @@ void WriteVariantOutputs(const std::string& dir, const Scenario& scenario, const
     os << "t_s,x_m,y_m,heading_rad,vx_mps,vy_mps,lane,steering_rad,accel_mps2,rai_gap_actual,rai_gap_predicted,"
           "rai_field_actual,rai_field_predicted,relevant_id,gap_m,ttc_s,solve_ms,iterations,mpc_status,fallback,"
           "decision,prediction_ade_m,attempts,last_start,obstacles_in_nlp,obstacles_omitted,reference_speed_mps,"
-          "decision_rule,thw_s,drac_mps2\n";
+          "decision_rule,thw_s,drac_mps2,followers_ignored\n";
     char buf[768];
     for (const StepRecord& s : run.steps) {
       std::snprintf(buf, sizeof buf,
-                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d,%.6g,%s,%.6g,%.6g\n",
+                    "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%d,%.10g,%.6g,%.4f,%d,%s,%s,%s,%.6g,%d,%s,%d,%d,%.6g,%s,%.6g,%.6g,%d\n",
                     s.t_s, s.ego.x_m, s.ego.y_m, s.ego.heading_rad, s.ego.vx_mps, s.ego.vy_mps, s.lane,
                     s.command.steering_rad, s.command.accel_mps2, s.rai_gap_actual, s.rai_gap_predicted,
                     s.rai_field_actual, s.rai_field_predicted, s.relevant_id, s.gap_m, s.ttc_s, s.solve_ms,
                     s.iterations, s.mpc_status.c_str(), s.fallback.c_str(), s.decision.c_str(), s.prediction_ade_m, s.attempts, s.last_start.c_str(),
                     s.obstacles_in_nlp, s.obstacles_omitted, s.reference_speed_mps, s.decision_rule.c_str(), s.thw_s,
-                    s.drac_mps2);
+                    s.drac_mps2, s.followers_ignored);
       os << buf;
     }
   });

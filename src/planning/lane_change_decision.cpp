@@ -240,6 +240,24 @@ double LaneChangeDecision::ReferenceSpeed(const DecisionInput& in, const std::ve
                         planner_.safe_distance_model(), options_.follow_gap_closing_time_s, options_.follow_time_margin_s);
 }
 
+std::vector<VehicleTrack> LaneChangeDecision::MpcObstacles(const DecisionInput& in, const std::vector<VehicleTrack>& predicted,
+                                                           int& ignored) const {
+  ignored = 0;
+  // The lane the ego is in for good: the kept lane, or the target lane of a committed change.
+  const int lane = manoeuvre_ ? (committed_ ? target_lane_ : 0) : lane_;
+  if (!options_.ignore_followers_in_lane || lane == 0) return predicted;
+  std::vector<VehicleTrack> out;
+  out.reserve(predicted.size());
+  for (const VehicleTrack& o : predicted) {
+    const TrajectoryPoint p = o.trajectory.Sample(in.time_s);
+    if (p.x_m < in.ego.x_m && road_.LaneAt(p.y_m) == lane)
+      ++ignored;
+    else
+      out.push_back(o);
+  }
+  return out;
+}
+
 void LaneChangeDecision::NotePlanEnd(double t_s, double y_m) {
   if (!manoeuvre_ || !std::isfinite(y_m)) return;
   const double toward_target = target_lane_ > source_lane_ ? 1.0 : -1.0;

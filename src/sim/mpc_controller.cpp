@@ -182,14 +182,15 @@ DecisionInput MpcController::DecisionInputOf(const EgoObservation& obs) {
   return in;
 }
 
-MpcSolution MpcController::SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log) {
+MpcSolution MpcController::SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log,
+                                              const std::vector<VehicleTrack>& obstacles) {
   const Eigen::VectorXd x0 = mpc_->StateVector(obs.ego);
   if (const LaneChangeReference* change = decision_->manoeuvre()) {
     const CubicLaneChangeReference ref(*change, log.reference_speed_mps);
-    return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, log.predictions);
+    return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles);
   }
   const ConstantLaneReference ref(obs.scene->highway.LaneCenterY(decision_->lane()), log.reference_speed_mps);
-  return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, log.predictions);
+  return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles);
 }
 
 // Phases of a step: the MPC and the decision layer made at the first step, the forecasts,
@@ -234,7 +235,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   }
   log.reference_speed_mps = decision_->ReferenceSpeed(in, log.predictions);
 
-  const MpcSolution sol = SolveAlongDecision(obs, log);
+  const MpcSolution sol = SolveAlongDecision(obs, log, decision_->MpcObstacles(in, log.predictions, log.followers_ignored));
   log.stats = sol.stats;
   log.plan_times_s = sol.times_s;
   log.plan_states = sol.states;

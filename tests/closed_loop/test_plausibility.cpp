@@ -7,6 +7,7 @@
 #include <cmath>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "safelane/experiment/comparison.hpp"
 
@@ -165,4 +166,38 @@ TEST_CASE("a car following with the time margin meets the leader's braking onset
   CHECK(m.min_thw_s > m0.min_thw_s);
   CHECK(m.max_rai_gap <= m0.max_rai_gap);
   CHECK_FALSE(m.collision);
+}
+
+TEST_CASE("squeezed between a braking leader and a follower, the ego brakes with the leader (member 159, LSTM-MPC)", "[integration][closed_loop]") {
+  // Member 159: the ego is about to cross into lane 3 (committed at 4.3 s) when the leader there
+  // brakes at 4.4 m/s^2 (from 4.5 s), with a car 28 m behind. With the follower's keep-out constraints in the NLP the MPC
+  // eased off and accelerated at up to +2 m/s^2 toward the braking leader to keep the follower its
+  // distance, then braked at -5.3 m/s^2; left to the follower's driver, it brakes from the start.
+  const Scenario s = SampleScenario(BuiltinScenario("lane-change"), 159);
+  const auto after_commit_max_accel = [&](const VariantRun& run) {
+    const auto commit = std::find_if(run.steps.begin(), run.steps.end(),
+                                     [](const StepRecord& r) { return r.decision_rule == "committed"; });
+    REQUIRE(commit != run.steps.end());
+    double max_accel = -1e9;
+    int ignored_steps = 0;
+    for (auto it = commit; it != run.steps.end() && it->t_s <= commit->t_s + 2.0; ++it) {
+      max_accel = std::max(max_accel, it->command.accel_mps2);
+      ignored_steps += it->followers_ignored > 0;
+    }
+    return std::make_pair(max_accel, ignored_steps);
+  };
+  ComparisonOptions o;
+  const VariantRun run = RunVariant(s, "lstm", o);
+  CHECK(run.metrics.lane_change_completed);
+  CHECK_FALSE(run.metrics.collision);
+  CHECK(run.metrics.fallbacks == 0);
+  const auto [max_accel, ignored_steps] = after_commit_max_accel(run);
+  CHECK(max_accel <= 0.0);
+  CHECK(ignored_steps > 0);
+
+  o.controller.decision.ignore_followers_in_lane = false;
+  const VariantRun squeezed = RunVariant(s, "lstm", o);
+  const auto [squeezed_max_accel, squeezed_ignored] = after_commit_max_accel(squeezed);
+  CHECK(squeezed_max_accel > 1.0);
+  CHECK(squeezed_ignored == 0);
 }

@@ -62,6 +62,7 @@ struct StepRecord {
   std::string last_start;  ///< how the last attempt started: primal-dual, primal or cold
   int obstacles_in_nlp = 0;   ///< predicted vehicles with keep-out constraints in the solve
   int obstacles_omitted = 0;  ///< predicted vehicles whose constraints could not bind (left out)
+  int followers_ignored = 0;  ///< MpcStepLog::followers_ignored: vehicles behind in the kept lane, not given to the MPC
   std::string mpc_status;
   std::string fallback;
   std::string decision;

@@ -63,6 +63,17 @@ struct LaneChangeDecisionOptions {
   /// for the first tenths of a second of the braking and the command ramps into it (the choice
   /// of 0.6 s and what it costs in time: docs/closed-loop.md, "Jerk").
   double follow_time_margin_s = 0.6;
+  /// The vehicles behind the ego's centre in the lane it is in for good (the lane it keeps, or
+  /// the target lane once a change is committed) are not given to the MPC (MpcObstacles): their
+  /// keep-out constraints ask the ego to keep the distance its follower needs, so a car behind
+  /// and a braking leader ahead squeezed the plan, and the MPC accelerated toward the braking
+  /// leader to get away from the car behind (lane-change member 159, LSTM-MPC: +2.0 m/s^2 with
+  /// the leader at -4.4 m/s^2, then -5.3 m/s^2; 10-29 Ipopt iterations per step). Keeping the
+  /// distance is the follower's duty (the rear vehicle's responsibility in RSS, Shalev-Shwartz
+  /// et al. 2017, and in traffic law); before the point of no return the target lane's follower
+  /// stays in the NLP (the cut-in must leave it its Gipps distance), and every vehicle stays in
+  /// the risk measures. false: every vehicle in range (the toolkit before 2026-12-21).
+  bool ignore_followers_in_lane = true;
   void Validate(const std::string& prefix = "decision") const;
 
   /// Every field by name, once (safelane/core/fields.hpp). MpcControllerOptions lists them in
@@ -78,6 +89,7 @@ struct LaneChangeDecisionOptions {
     v("follow_leader", s.follow_leader);
     v("follow_gap_closing_time_s", s.follow_gap_closing_time_s);
     v("follow_time_margin_s", s.follow_time_margin_s);
+    v("ignore_followers_in_lane", s.ignore_followers_in_lane);
   }
 };
 
@@ -139,6 +151,10 @@ class LaneChangeDecision {
   LateralBounds Bounds(const DecisionInput& in, double road_min_y_m, double road_max_y_m) const;
   /// The speed the MPC's reference asks for (FollowingSpeed in Lanes(), or the desired speed).
   double ReferenceSpeed(const DecisionInput& in, const std::vector<VehicleTrack>& predicted) const;
+  /// The forecasts the MPC's keep-out constraints are built from: `predicted` less the vehicles
+  /// behind the ego in its kept lane (ignore_followers_in_lane); `ignored` counts those left out.
+  std::vector<VehicleTrack> MpcObstacles(const DecisionInput& in, const std::vector<VehicleTrack>& predicted,
+                                         int& ignored) const;
   /// The MPC's plan of this step ends at (t, y): how far short of the path it ends, toward the
   /// source lane, decides the "abort-mpc-turned-back" rule at the next step.
   void NotePlanEnd(double t_s, double y_m);

@@ -103,6 +103,9 @@ struct MpcStepLog {
   int prediction_faults = 0;       ///< tracks the predictor got wrong (non-finite, absurd), replaced by constant velocity
   std::string prediction_fault;    ///< what was wrong with the first of them
   double reference_speed_mps = 0.0;  ///< the speed the MPC's reference asked for (FollowingSpeed)
+  /// Vehicles behind the ego in its kept lane left out of the MPC's keep-out constraints
+  /// (LaneChangeDecisionOptions::ignore_followers_in_lane); `predictions` still holds them.
+  int followers_ignored = 0;
   /// The MPC's plan at this step (MpcSolution: times t0 + k dt, (N+1) x 6 dynamic-bicycle
   /// states, N x 2 inputs [steering, acceleration]): what it intended, or the fallback's plan.
   Eigen::VectorXd plan_times_s;
@@ -138,7 +141,7 @@ class MpcController : public EgoController {
   /// What the decision layer sees of the observation.
   static DecisionInput DecisionInputOf(const EgoObservation& obs);
   /// Solves this step's MPC problem along the decision's reference (the change or the lane).
-  MpcSolution SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log);
+  MpcSolution SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log, const std::vector<VehicleTrack>& obstacles);
 
   std::shared_ptr<const Predictor> predictor_;
   PredictorFactory factory_;
