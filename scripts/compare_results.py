@@ -49,6 +49,7 @@ IGNORED_JSON_KEYS = [
     "cpu_ms*", "eval_ms*",         # nmpc: CPU time per solve, evaluation time per solve
     "eval_fraction",               # nmpc: evaluation share of the wall time
     "steps_over_*period",          # simulate, sweep: steps whose solve took over half / all of the period
+    "slowest_step_t_s",            # simulate, sweep: when the longest solve was
     "over_controller_limit", "over_period",  # nmpc: solves over the controller's limit / the period
     "peak_rss_kib*",               # closed-loop execution: memory high-water mark of the processes
     # How a Monte-Carlo sweep was executed: worker processes, MPI ranks, shard, episodes resumed

@@ -31,6 +31,33 @@ double MetricStat(const nlohmann::json& variant, const char* metric, const char*
   return x.is_null() ? NAN : x.get<double>();
 }
 
+// Per variant, the step with the most Ipopt iterations over the run (which member, when; the
+// iteration counts do not depend on the machine) and the slowest episode against real time.
+void PrintHardestSteps(const nlohmann::json& out, const std::vector<std::string>& variants) {
+  if (!out.contains("episode_records")) return;
+  for (const std::string& v : variants) {
+    int most = -1, most_seed = 0, slow_seed = 0;
+    double most_t = NAN, slowest = INFINITY;
+    for (const auto& r : out["episode_records"]) {
+      if (!r.contains("variants") || !r["variants"].contains(v)) continue;
+      const auto& m = r["variants"][v];
+      const int seed = r.value("seed", 0);
+      if (m.contains("iterations_max") && m["iterations_max"].get<int>() > most) {
+        most = m["iterations_max"].get<int>();
+        most_seed = seed;
+        most_t = m["iterations_max_t_s"].is_null() ? NAN : m["iterations_max_t_s"].get<double>();
+      }
+      if (m.contains("realtime_factor") && m["realtime_factor"].is_number() && m["realtime_factor"].get<double>() < slowest) {
+        slowest = m["realtime_factor"].get<double>();
+        slow_seed = seed;
+      }
+    }
+    if (most < 0) continue;
+    std::printf("%-8s hardest step: member %d, t = %.1f s, %d iterations; slowest episode: member %d, %.1fx real time\n",
+                v.c_str(), most_seed, most_t, most, slow_seed, slowest);
+  }
+}
+
 // The tables of `benchmark closed-loop`: risk, what it cost (efficiency and comfort,
 // docs/closed-loop.md), and the deadline accounting against the 0.1 s control period (timing:
 // machine-dependent).
@@ -57,17 +84,20 @@ void PrintSweepTables(const nlohmann::json& out, const std::vector<std::string>&
                 MetricStat(V, "max_drac_mps2", "mean"), MetricStat(V, "rms_jerk_mps3", "mean"),
                 MetricStat(V, "jerk_sign_changes_per_s", "mean"));
   }
-  std::printf("%-8s %16s %16s %14s %16s %16s\n", "variant", "solve p99 [ms]", "p99.9 [ms]", "max [ms]",
-              "steps > 50 %", "steps > 100 %");
-  std::printf("%-8s %16s %16s %14s %16s %16s\n", "", "median", "max", "max", "of period", "of period");
+  std::printf("%-8s %16s %16s %14s %16s %16s %12s %12s\n", "variant", "solve p99 [ms]", "p99.9 [ms]", "max [ms]",
+              "steps > 50 %", "steps > 100 %", "real time", "iterations");
+  std::printf("%-8s %16s %16s %14s %16s %16s %12s %12s\n", "", "median", "max", "max", "of period", "of period",
+              "min [x]", "max");
   for (const std::string& v : variants) {
     const auto& V = out["variants"][v];
     const int episodes = V["episodes"].get<int>();
-    std::printf("%-8s %16.1f %16.1f %14.1f %16.0f %16.0f\n", v.c_str(), MetricStat(V, "solve_ms_p99", "median"),
-                MetricStat(V, "solve_ms_p999", "max"), MetricStat(V, "solve_ms_max", "max"),
-                MetricStat(V, "steps_over_half_period", "mean") * episodes,
-                MetricStat(V, "steps_over_period", "mean") * episodes);
+    std::printf("%-8s %16.1f %16.1f %14.1f %16.0f %16.0f %12.1f %12.0f\n", v.c_str(),
+                MetricStat(V, "solve_ms_p99", "median"), MetricStat(V, "solve_ms_p999", "max"),
+                MetricStat(V, "solve_ms_max", "max"), MetricStat(V, "steps_over_half_period", "mean") * episodes,
+                MetricStat(V, "steps_over_period", "mean") * episodes, MetricStat(V, "realtime_factor", "min"),
+                MetricStat(V, "iterations_max", "max"));
   }
+  PrintHardestSteps(out, variants);
 }
 
 // The flag behind each field of MonteCarloOptions, for the library's messages.

@@ -231,7 +231,7 @@ class MpcCore final : public NonlinearMpc::Impl {
   }
 
   /// (Re)builds the NLP for a new obstacle count; drops the multipliers when the obstacles
-  /// (their ids, in order) changed.
+  /// (their ids, in order) changed, unless some were only left out.
   void PrepareProblem(const std::vector<VehicleTrack>& in_nlp, SolveStats& st) {
     std::vector<int> ids;
     for (const VehicleTrack& tr : in_nlp) ids.push_back(tr.id);
@@ -241,11 +241,35 @@ class MpcCore final : public NonlinearMpc::Impl {
       tnlp_ = new Tnlp(problem_);
       reoptimize_ok_ = false;
     }
-    // Multipliers carry over only to the same obstacles in the same order (the slack and
-    // keep-out rows are per obstacle); the primal start needs only the states and inputs.
-    if (ids != prev_ids_) has_multipliers_ = false;
+    // Multipliers carry over to the same obstacles in the same order (the slack and keep-out
+    // rows are per obstacle), and to what is left when some of them leave the NLP (the
+    // remaining rows' multipliers are moved to their new places); not to a new obstacle, whose
+    // rows would start from nothing beside warm ones (tried: more iterations, docs/mpc.md). The
+    // primal start needs only the states and inputs.
+    if (ids != prev_ids_) {
+      const std::vector<int> from = control_internal::KeptObstacles(prev_ids_, ids);
+      if (has_multipliers_ && from.size() == ids.size())
+        KeepMultipliersOf(from, static_cast<int>(prev_ids_.size()));
+      else
+        has_multipliers_ = false;
+    }
     prev_ids_ = std::move(ids);
     st.rebuilt = rebuild;
+  }
+
+  /// Moves the previous solution's slack-bound and keep-out-row multipliers of the obstacles
+  /// kept (`from`: their places among the `before` obstacles) to the new NLP's layout; the
+  /// states', inputs' and other rows' entries do not depend on the obstacles.
+  void KeepMultipliersOf(const std::vector<int>& from, int before) {
+    const Problem& p = *problem_;
+    const auto remap = [&](std::vector<double>& v, int block_start) {
+      v = control_internal::KeepObstacleEntries(v, block_start, p.horizon(), before, from);
+    };
+    if (p.soft()) {
+      remap(prev_zl_, p.n_base());
+      remap(prev_zu_, p.n_base());
+    }
+    remap(prev_lambda_, p.row_safety());
   }
 
   /// With a previous solution, first the shifted primal-dual point (if enabled; a limited

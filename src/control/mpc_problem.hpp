@@ -100,6 +100,33 @@ inline std::pair<double, double> MpcYBounds(const MpcSettings& s, double y_init_
   return {std::min(s.min_y_m, y_init_m), std::max(s.max_y_m, y_init_m)};
 }
 
+/// For each obstacle id of `now`, its place in `before`, when `now` is `before` with some
+/// obstacles left out (the others in the same order); shorter than `now` otherwise.
+inline std::vector<int> KeptObstacles(const std::vector<int>& before, const std::vector<int>& now) {
+  std::vector<int> from;
+  std::size_t j = 0;
+  for (const int id : now) {
+    while (j < before.size() && before[j] != id) ++j;
+    if (j == before.size()) break;
+    from.push_back(static_cast<int>(j++));
+  }
+  return from;
+}
+
+/// A vector whose entries from `block_start` on are per stage and obstacle (index k n_obs + o,
+/// k = 0..N-1: the slacks and their bound multipliers, the keep-out rows' multipliers), moved
+/// from `before` obstacles to those kept (`from`, KeptObstacles); the entries before the block
+/// are copied.
+inline std::vector<double> KeepObstacleEntries(const std::vector<double>& v, int block_start, int N, int before,
+                                               const std::vector<int>& from) {
+  const int now = static_cast<int>(from.size());
+  std::vector<double> out(v.begin(), v.begin() + block_start);
+  out.resize(block_start + static_cast<std::size_t>(N) * now, 0.0);
+  for (int k = 0; k < N; ++k)
+    for (int o = 0; o < now; ++o) out[block_start + k * now + o] = v[block_start + k * before + from[o]];
+  return out;
+}
+
 /// The lateral semi-axis b of the keep-out region against an obstacle of this width.
 inline double KeepOutSemiAxisY(const MpcSettings& s, double obstacle_width_m) {
   return s.safety.kind == MpcSafetyOptions::Kind::kGipps

@@ -309,6 +309,15 @@ void SummariseSteps(const std::vector<StepRecord>& steps, double speed_sum, cons
   m.steps_over_half_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > 0.5 * period_ms; }));
   m.steps_over_period = static_cast<int>(std::count_if(solve_ms.begin(), solve_ms.end(), [&](double t) { return t > period_ms; }));
   m.iterations_median = Quantile(iterations, 0.5, NonFinite::kKeep, kNoSolves);
+  if (!steps.empty()) {
+    const auto hardest = std::max_element(steps.begin(), steps.end(),
+                                          [](const StepRecord& a, const StepRecord& b) { return a.iterations < b.iterations; });
+    const auto slowest = std::max_element(steps.begin(), steps.end(),
+                                          [](const StepRecord& a, const StepRecord& b) { return a.solve_ms < b.solve_ms; });
+    m.iterations_max = hardest->iterations;
+    m.iterations_max_t_s = hardest->t_s;
+    m.slowest_step_t_s = slowest->t_s;
+  }
 }
 
 }  // namespace
@@ -419,6 +428,9 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"steps_over_half_period", m.steps_over_half_period},
           {"steps_over_period", m.steps_over_period},
           {"iterations_median", m.iterations_median},
+          {"iterations_max", m.iterations_max},
+          {"iterations_max_t_s", num(m.iterations_max_t_s)},
+          {"slowest_step_t_s", num(m.slowest_step_t_s)},
           {"fallbacks", m.fallbacks},
           {"unsolved", m.unsolved},
           {"lane_change_aborts", m.lane_change_aborts},

@@ -141,7 +141,7 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
       "realtime_factor",  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
       "lane_change_reversals", "min_thw_s", "max_drac_mps2", "time_lost_s", "distance_m", "braking_onset_delay_s",
       "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2",
-      "solve_ms_max", "solve_ms_p999", "steps_over_half_period", "steps_over_period"};  // timing, as solve_ms_*  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
+      "solve_ms_max", "solve_ms_p999", "steps_over_half_period", "steps_over_period", "iterations_max"};  // timing, as solve_ms_*  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
   return names;
 }
 
@@ -386,7 +386,7 @@ const std::vector<std::string>& NonDeterministicResultKeys() {
   static const std::vector<std::string> keys = {"wall_s",          "execution",     "timing",
                                                 "solve_ms_median", "solve_ms_p99",  "solve_ms_max",
                                                 "solve_ms_p999",   "realtime_factor", "steps_over_half_period",
-                                                "steps_over_period"};
+                                                "steps_over_period", "slowest_step_t_s"};
   return keys;
 }
 

@@ -222,6 +222,14 @@ TEST_CASE("episode metrics agree with the per-step series", "[integration][close
   CHECK(run.metrics.steps_over_period == over_full);
   CHECK(run.metrics.solve_ms_p999 >= run.metrics.solve_ms_p99);
   CHECK(run.metrics.solve_ms_p999 <= run.metrics.solve_ms_max);
+  // The hardest step by iterations (the first of them) and the slowest by wall time.
+  const auto hardest = std::max_element(run.steps.begin(), run.steps.end(),
+                                        [](const StepRecord& a, const StepRecord& b) { return a.iterations < b.iterations; });
+  CHECK(run.metrics.iterations_max == hardest->iterations);
+  CHECK(run.metrics.iterations_max_t_s == hardest->t_s);
+  CHECK(std::any_of(run.steps.begin(), run.steps.end(), [&](const StepRecord& r) {
+    return r.t_s == run.metrics.slowest_step_t_s && r.solve_ms == run.metrics.solve_ms_max;
+  }));
   const double duration = run.steps.back().t_s - run.steps.front().t_s;
   CHECK(run.metrics.jerk_sign_changes_per_s == Approx(sign_changes / duration));
   CHECK(run.metrics.distance_m == Approx(run.steps.back().ego.x_m - run.steps.front().ego.x_m));
@@ -229,7 +237,8 @@ TEST_CASE("episode metrics agree with the per-step series", "[integration][close
   for (const char* key : {"collision", "max_rai_gap", "mean_rai_gap", "min_gap_m", "min_ttc_s", "max_decel_mps2",
                           "rms_jerk_mps3", "solve_ms_median", "solve_ms_p99", "fallbacks", "solve_ms_p999",
                           "steps_over_half_period", "steps_over_period", "lane_change_outcome", "time_lost_s",
-                          "min_thw_s", "max_drac_mps2", "jerk_sign_changes_per_s"})
+                          "min_thw_s", "max_drac_mps2", "jerk_sign_changes_per_s", "iterations_max",
+                          "iterations_max_t_s", "slowest_step_t_s"})
     CHECK(j.contains(key));
 }
 

@@ -348,21 +348,51 @@ TEST_CASE("a change of obstacle set between steps rebuilds the NLP and still war
   CHECK_FALSE(c.stats.rebuilt);
 }
 
-TEST_CASE("with soft constraints too, a new obstacle count keeps the shifted states as the start", "[integration][control]") {
-  // The slacks (one per obstacle and stage) change with the count; states and inputs do not.
+TEST_CASE("obstacles leaving a soft NLP keep the multipliers of the others and a new one drops them", "[integration][control]") {
+  // The slacks and keep-out rows are per obstacle and stage: when obstacles leave, the rest's
+  // multipliers move to their new places and the start stays primal-dual; a new obstacle's rows
+  // would start from nothing, so the start is primal (states and inputs shifted).
   const MpcScenario sc = DefaultScenarioUntimed();
-  auto mpc = MakeMpc(sc);
-  const MpcSolution a = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles);
-  REQUIRE(IsSolved(a.stats.status));
   REQUIRE(sc.obstacles.size() >= 2);
-  std::vector<VehicleTrack> fewer(sc.obstacles.begin(), sc.obstacles.end() - 1);
-  const Eigen::VectorXd x1 = a.states.row(1).transpose();
-  const ControlInput u0{a.inputs(0, 0), a.inputs(0, 1)};
-  const MpcSolution b = mpc->Solve(sc.t0_s + sc.settings.step_s, x1, u0, *sc.reference, fewer);
-  CHECK(IsSolved(b.stats.status));
-  CHECK(b.stats.rebuilt);
-  CHECK(b.stats.warm_started);
-  CHECK_FALSE(b.stats.multipliers_warm_started);  // the rows they belonged to are gone
+  const double t1 = sc.t0_s + sc.settings.step_s;
+  // Both converge to Ipopt's tol on the same optimum along different paths; as the omitted
+  // obstacles' test above.
+  constexpr double kSameOptimum_m = 1e-4;
+  const auto next_step = [&](const std::vector<VehicleTrack>& first, const std::vector<VehicleTrack>& then) {
+    auto mpc = MakeMpc(sc);
+    const MpcSolution a = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, first);
+    REQUIRE(IsSolved(a.stats.status));
+    const Eigen::VectorXd x1 = a.states.row(1).transpose();
+    const ControlInput u0{a.inputs(0, 0), a.inputs(0, 1)};
+    const MpcSolution b = mpc->Solve(t1, x1, u0, *sc.reference, then);
+    REQUIRE(IsSolved(b.stats.status));
+    CHECK(b.stats.rebuilt);
+    CHECK(b.stats.warm_started);
+    const MpcSolution cold = MakeMpc(sc)->Solve(t1, x1, u0, *sc.reference, then, MpcStart::kCold);
+    REQUIRE(IsSolved(cold.stats.status));
+    CHECK((b.states - cold.states).cwiseAbs().maxCoeff() < kSameOptimum_m);
+    CHECK((b.inputs - cold.inputs).cwiseAbs().maxCoeff() < kSameOptimum_m);
+    return b.stats.multipliers_warm_started;
+  };
+  const std::vector<VehicleTrack>& all = sc.obstacles;
+  CHECK(next_step(all, std::vector<VehicleTrack>(all.begin(), all.end() - 1)));  // the last leaves
+  CHECK(next_step(all, std::vector<VehicleTrack>(all.begin() + 1, all.end())));  // the first leaves
+  CHECK_FALSE(next_step(std::vector<VehicleTrack>(all.begin(), all.end() - 1), all));  // one enters
+  CHECK(next_step(all, {all.back()}));  // all but the last leave
+}
+
+TEST_CASE("the multipliers of the obstacles kept move to their places in the smaller NLP", "[unit][control]") {
+  using control_internal::KeepObstacleEntries;
+  using control_internal::KeptObstacles;
+  CHECK(KeptObstacles({7, 3, 9}, {7, 9}) == std::vector<int>{0, 2});
+  CHECK(KeptObstacles({7, 3, 9}, {3}) == std::vector<int>{1});
+  CHECK(KeptObstacles({7, 3, 9}, {7, 3, 9}) == std::vector<int>{0, 1, 2});
+  CHECK(KeptObstacles({7, 3, 9}, {9, 7}).size() == 1);  // another order: not a subset in order
+  CHECK(KeptObstacles({7, 3}, {7, 5}).size() == 1);     // a new obstacle
+  // Two base entries, then N = 2 stages x 3 obstacles: entry = 10 k + o; keep obstacles 0 and 2.
+  const std::vector<double> v = {-1.0, -2.0, 0.0, 1.0, 2.0, 10.0, 11.0, 12.0};
+  CHECK(KeepObstacleEntries(v, 2, 2, 3, {0, 2}) == std::vector<double>{-1.0, -2.0, 0.0, 2.0, 10.0, 12.0});
+  CHECK(KeepObstacleEntries(v, 2, 2, 3, {1}) == std::vector<double>{-1.0, -2.0, 1.0, 11.0});
 }
 
 TEST_CASE("KeepOutCanBind: an obstacle at least b from the whole Y band at every stage cannot bind", "[unit][control]") {

@@ -22,7 +22,7 @@ def pytest_report_header(config):
 
 # Fields that hold wall-clock figures (src/experiment/sweep.cpp, NonDeterministicResultKeys).
 TIMING_KEYS = {"wall_s", "execution", "timing", "solve_ms_median", "solve_ms_p99", "solve_ms_max", "solve_ms_p999",
-               "realtime_factor", "steps_over_half_period", "steps_over_period"}
+               "realtime_factor", "steps_over_half_period", "steps_over_period", "slowest_step_t_s"}
 
 
 def without_timing(j):

@@ -121,6 +121,11 @@ struct EpisodeMetrics {
   int steps_over_half_period = 0;
   int steps_over_period = 0;
   double iterations_median = 0.0;
+  /// The hardest step: the most Ipopt iterations of a step and the step's time (the first such
+  /// step; machine-independent), and the time of the step with the longest solve (timing).
+  int iterations_max = 0;
+  double iterations_max_t_s = std::numeric_limits<double>::quiet_NaN();
+  double slowest_step_t_s = std::numeric_limits<double>::quiet_NaN();
   int fallbacks = 0;          ///< steps whose input came from a fallback
   int unsolved = 0;           ///< steps whose solve did not converge (fallback or not)
   int lane_change_aborts = 0;
