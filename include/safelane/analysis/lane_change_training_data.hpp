@@ -1,0 +1,59 @@
+#pragma once
+// The training data of the learned lane-change planner (docs/lane-change-planner.md): every
+// lane change DetectLaneChanges (analysis/lane_change_detection.hpp) finds in a set of tracks,
+// as a LaneChangeExample (planning/lane_change_example.hpp): the situation in the window
+// before the detected start and the smoothed lateral and longitudinal profile of the change
+// that follows, resampled on a fixed number of instants of its duration, with the duration.
+//
+// All positions and speeds are the detector's Savitzky-Golay smoothed series (the same
+// smoothing as the detected starts, ends and comfort figures); the leader's relative speed is
+// the central difference of the recorded gap over +- leader_rate_window_s.
+//
+// What the metric NGSIM subset cannot give (it holds only sampled vehicles and drops the
+// Preceding/Following ids, lengths and widths; its README): the target lane's lead and lag
+// vehicles, any vehicle beside the ego, the leader's length and identity (a change of leader
+// shows only as a jump of the gap), and the ego's own size. An example built from it therefore
+// has at most one neighbour, the source lane's leader at the start, of length
+// `leader_length_m`; the ego has the subset's default size (ToLateralTrack).
+//
+// Split: the prediction protocol's split by vehicle id (SplitByVehicleId of
+// prediction/dataset.hpp over all tracks' ids), so a vehicle is in the same split for the
+// predictors and for the planner, and the splits share no vehicle.
+#include <string>
+#include <vector>
+
+#include "safelane/analysis/lane_change_detection.hpp"
+#include "safelane/planning/lane_change_example.hpp"
+#include "safelane/prediction/dataset.hpp"
+
+namespace safelane {
+
+struct LaneChangeTrainingDataOptions {
+  LaneChangeDetectorOptions detector;  ///< the analysis's detector, unchanged
+  int window_steps = 10;               ///< situation window: 10 samples ...
+  double window_period_s = 0.2;        ///< ... 0.2 s apart: the last 1.8 s before the start (project choice)
+  int profile_points = 20;             ///< instants u_k = k / 20 of the change's duration (project choice)
+  double leader_rate_window_s = 0.5;   ///< relative speed from d(gap)/dt over +- this
+  double max_gap_rate_mps = 10.0;      ///< a faster gap change is a change of leader: relative speed unknown (0), as the protocol's
+  double leader_length_m = 4.508;      ///< the leader's length when the data has none (BMW 320i, METHODS.md)
+  ProtocolOptions protocol;            ///< its split fractions and seed
+  void Validate(const std::string& prefix = "lane_change_data") const;
+};
+
+struct LaneChangeTrainingData {
+  std::vector<LaneChangeExample> examples;
+  int changes = 0;                 ///< detected lane changes
+  int dropped_short_history = 0;   ///< detected, but the window would start before the track
+  /// Examples of one split (0 train, 1 validation, 2 test; -1 = all), as indices.
+  std::vector<int> Select(int split) const;
+};
+
+/// The examples of the changes DetectLaneChanges finds in `track`, all marked `split`.
+LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int split,
+                                                 const LaneChangeTrainingDataOptions& options = {});
+
+/// The examples of every track, split by vehicle id. Throws InvalidParameter on invalid options.
+LaneChangeTrainingData BuildLaneChangeTrainingData(const std::vector<NgsimTrack>& tracks,
+                                                   const LaneChangeTrainingDataOptions& options = {});
+
+}  // namespace safelane
