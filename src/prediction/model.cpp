@@ -217,13 +217,18 @@ void SaveModel(const PredictionModel& model, const std::string& path) {
     weights.push_back({{"name", p->name}, {"rows", p->value.rows()}, {"cols", p->value.cols()}, {"values", values}});
   }
   content["parameters"] = weights;
+  WriteModelFileContent(path, content.dump());
+}
+
+void WriteModelFileContent(const std::string& path, const std::string& content_json) {
+  const json content = json::parse(content_json);
   const std::string text = content.dump();
   json file = {{"format", PredictionModel::kFormat}, {"format_version", PredictionModel::kFormatVersion},
                {"checksum_fnv1a64", ModelChecksum(text)}, {"content", content}};
   WriteFileAtomically(path, [&](std::ostream& os) { os << file.dump() << '\n'; });
 }
 
-PredictionModel LoadModel(const std::string& path) {
+std::string ReadModelFileContent(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "cannot open model file");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -248,6 +253,17 @@ PredictionModel LoadModel(const std::string& path) {
     const std::string raw = ModelChecksum(RawMemberText(text, "content"));
     if (raw != expected && ModelChecksum(content.dump()) != expected)
       throw InputError(path, 0, "corrupt model file: checksum mismatch (expected " + expected + ", content gives " + raw + ")");
+    return content.dump();
+  } catch (const json::exception& e) {
+    throw InputError(path, 0, std::string("malformed model file: ") + e.what());
+  }
+}
+
+PredictionModel LoadModel(const std::string& path) {
+  const json content = json::parse(ReadModelFileContent(path));
+  try {
+    if (content.value("kind", "") == "lc-planner")
+      throw InputError(path, 0, "a lane-change planner model (kind 'lc-planner'), not a prediction model");
     // Validated before the networks are allocated: a negative or huge size must not reach Eigen.
     const ArchitectureOptions architecture = ArchitectureFromJson(content.at("architecture"));
     architecture.Validate();

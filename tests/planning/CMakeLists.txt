@@ -1,3 +1,3 @@
 safelane_add_test(test_planning LABEL unit
-  SOURCES test_path.cpp test_reference.cpp test_planner.cpp test_following.cpp
+  SOURCES test_path.cpp test_reference.cpp test_planner.cpp test_following.cpp test_lstm_planner.cpp
   DEPS safelane::planning)

@@ -118,6 +118,15 @@ struct PredictionModel {
   PredictionModel(ModelKind k, const ArchitectureOptions& a) : kind(k), architecture(a), networks(MakeNetworks<float>(k, a)) {}
 };
 
+/// The envelope every model file of the toolkit shares, {"format": kFormat, "format_version",
+/// "checksum_fnv1a64", "content"} (docs/models.md, "The checksum"), for other kinds of model
+/// than the predictors' (the learned lane-change planner, planning/lstm_lane_change_planner.hpp):
+/// writes `content_json` (a JSON object's text) atomically with its checksum...
+void WriteModelFileContent(const std::string& path, const std::string& content_json);
+/// ... and reads it back: the content's JSON text after the format, version and checksum checks
+/// (InputError naming the file otherwise).
+std::string ReadModelFileContent(const std::string& path);
+
 /// Writes the model atomically (temporary file + rename).
 void SaveModel(const PredictionModel& model, const std::string& path);
 PredictionModel LoadModel(const std::string& path);

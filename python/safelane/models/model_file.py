@@ -18,6 +18,10 @@ FORMAT_VERSION = 1
 FNV_OFFSET = 1469598103934665603  # the project's offset basis (one digit short of FNV's; kept)
 FNV_PRIME = 1099511628211
 KINDS = ("nio", "lstm", "intention")
+# The learned lane-change planner's kind (include/safelane/planning/lstm_lane_change_planner.hpp):
+# the same envelope, its own content (LoadLstmLaneChangePlanner).
+PLANNER_KIND = "lc-planner"
+PLANNER_FEATURES = 8  # kLaneChangeFeatureCount (include/safelane/planning/lane_change_example.hpp)
 # FeatureNames() in include/safelane/prediction/dataset.hpp, in this order.
 FEATURE_NAMES = ("dx_m", "dy_m", "speed_mps", "accel_mps2", "lane_offset_m", "leader_present", "leader_gap_m",
                  "time_headway_s", "leader_rel_speed_mps")
@@ -126,6 +130,10 @@ def parameter_layout(kind, architecture):
     layer's W is out x in. The decoder's input is the encoder's last state (plus, for the intention
     model, the three class probabilities keep, left, right)."""
     a = architecture
+    if kind == PLANNER_KIND:
+        h, out = a["hidden"], 2 * a["profile_points"] + 1
+        return [("planner.lstm.W", 4 * h, h + a["features"]), ("planner.lstm.b", 4 * h, 1),
+                ("planner.output.W", out, h), ("planner.output.b", out, 1)]
     F, N = a["features"], a["future_steps"]
     if kind == "nio":
         d, h = a["nio_delays"], a["nio_hidden"]
@@ -193,10 +201,54 @@ def _validate_protocol(p, path):
     number("reference_y_m", h)
 
 
+def _validate_blocks(content, kind, arch, path):
+    blocks = _field(content, "parameters", "content", path)
+    layout = parameter_layout(kind, arch)
+    if not isinstance(blocks, list) or len(blocks) != len(layout):
+        count = len(blocks) if isinstance(blocks, list) else 0
+        raise ModelFileError(path, f"model has {count} weight blocks, its architecture needs {len(layout)}")
+    for k, ((want, rows, cols), block) in enumerate(zip(layout, blocks)):
+        got = _field(block, "name", f"parameters[{k}]", path)
+        if got != want or _field(block, "rows", f"parameters[{k}]", path) != rows or \
+                _field(block, "cols", f"parameters[{k}]", path) != cols:
+            raise ModelFileError(path, f"weight block {k} ('{got}') does not match the architecture ('{want}' {rows}x{cols})")
+        values = _field(block, "values", f"parameters[{k}]", path)
+        if not isinstance(values, list) or len(values) != rows * cols:
+            raise ModelFileError(path, f"weight block '{want}' has the wrong number of values")
+        for i, v in enumerate(values):
+            if not (_is_number(v) and abs(v) <= FLOAT_MAX):
+                raise ModelFileError(path, f"weight block '{want}' value {i} is not a finite float")
+
+
+def _validate_planner(content, path):
+    """The checks of LoadLstmLaneChangePlanner (src/planning/lstm_lane_change_planner.cpp)."""
+    arch = _field(content, "architecture", "content", path)
+    for key, lo, hi in (("window_steps", 1, 1000), ("profile_points", 2, 1000), ("hidden", 1, 4096)):
+        v = _field(arch, key, "architecture", path)
+        if not _is_int(v) or not lo <= v <= hi:
+            raise ModelFileError(path, f"lane-change planner model has invalid settings: architecture.{key} must be in [{lo}, {hi}]")
+    if _field(arch, "features", "architecture", path) != PLANNER_FEATURES:
+        raise ModelFileError(path, f"architecture.features must be {PLANNER_FEATURES}")
+    norm = _field(content, "normalisation", "content", path)
+    outputs = 2 * arch["profile_points"] + 1
+    for key, size in (("input_mean", PLANNER_FEATURES), ("input_std", PLANNER_FEATURES), ("output_mean", outputs),
+                      ("output_std", outputs)):
+        v = _field(norm, key, "normalisation", path)
+        if not isinstance(v, list) or len(v) != size or not all(_is_number(x) and math.isfinite(x) for x in v):
+            raise ModelFileError(path, f"normalisation.{key} must be {size} finite numbers")
+        if key.endswith("std") and not all(x > 0 for x in v):
+            raise ModelFileError(path, f"normalisation.{key} must be positive")
+    for key in ("name", "safety", "duration_s", "training", "metrics"):
+        _field(content, key, "content", path)
+    _validate_blocks(content, PLANNER_KIND, arch, path)
+
+
 def validate_content(content, path="<content>"):
     """Raises ModelFileError (naming ``path`` and the field) where the C++ loader would refuse ``content``."""
     if not isinstance(content, dict):
         raise ModelFileError(path, "malformed model file: content is not an object")
+    if content.get("kind") == PLANNER_KIND:
+        return _validate_planner(content, path)
     arch = _field(content, "architecture", "content", path)
     for key in ARCHITECTURE_INTS:
         v = _field(arch, key, "architecture", path)
@@ -239,22 +291,7 @@ def validate_content(content, path="<content>"):
         raise ModelFileError(path, "normalisation.target_scale_m must be positive and finite")
     _field(content, "training", "content", path)
     _field(content, "metrics", "content", path)
-    blocks = _field(content, "parameters", "content", path)
-    layout = parameter_layout(kind, arch)
-    if not isinstance(blocks, list) or len(blocks) != len(layout):
-        count = len(blocks) if isinstance(blocks, list) else 0
-        raise ModelFileError(path, f"model has {count} weight blocks, its architecture needs {len(layout)}")
-    for k, ((want, rows, cols), block) in enumerate(zip(layout, blocks)):
-        got = _field(block, "name", f"parameters[{k}]", path)
-        if got != want or _field(block, "rows", f"parameters[{k}]", path) != rows or \
-                _field(block, "cols", f"parameters[{k}]", path) != cols:
-            raise ModelFileError(path, f"weight block {k} ('{got}') does not match the architecture ('{want}' {rows}x{cols})")
-        values = _field(block, "values", f"parameters[{k}]", path)
-        if not isinstance(values, list) or len(values) != rows * cols:
-            raise ModelFileError(path, f"weight block '{want}' has the wrong number of values")
-        for i, v in enumerate(values):
-            if not (_is_number(v) and abs(v) <= FLOAT_MAX):
-                raise ModelFileError(path, f"weight block '{want}' value {i} is not a finite float")
+    _validate_blocks(content, kind, arch, path)
 
 
 def read_model_file(path):
