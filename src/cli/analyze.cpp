@@ -8,6 +8,10 @@
 // Tracks are processed in worker processes (--jobs; Ipopt is not thread-safe), results merged
 // in track order, so the output does not depend on --jobs.
 //
+// lc-planner: the learned lane-change planner and the cubic planner against the drivers on one
+// split of the lane changes (analysis/learned_planner_comparison.hpp); a table and JSON
+// {"summary": {"driver", "cubic", "lstm": {figure: {"mean", "ci95", "median"}}}, "records", ...}.
+//
 // gap-sweep: target-lane lead / lag gap and current-lane leader gap x relative speed; JSON with
 // one cell per case and heat maps.
 #include <poll.h>
@@ -32,10 +36,12 @@
 #include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/analysis/gap_sweep.hpp"
 #include "safelane/analysis/lane_change_detection.hpp"
+#include "safelane/analysis/learned_planner_comparison.hpp"
 #include "analysis/lane_change_report.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/prediction/model.hpp"
 #include "safelane/prediction/ngsim.hpp"
 
 namespace safelane::cli {
@@ -56,6 +62,13 @@ struct LaneChangeOptions {
   double threshold_mps = 0.15;
   bool closed_loop = true;
   bool plot = true;
+  bool quiet = false;
+};
+
+struct LcPlannerCliOptions {
+  std::string data, model = "lc-planner-ngsim", json_path;
+  std::string split = "test";
+  int examples = 6;  ///< records that keep their sampled profiles
   bool quiet = false;
 };
 
@@ -261,6 +274,102 @@ int RunLaneChanges(const LaneChangeOptions& o) {
   return errors.empty() ? kExitOk : kExitFailure;
 }
 
+nlohmann::json SummaryJson(const FigureSummary& f) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"mean", num(f.mean.mean)}, {"ci95", {num(f.mean.lower), num(f.mean.upper)}}, {"median", num(f.median)}};
+}
+
+nlohmann::json PlannerSummaryJson(const PlannerSummary& s) {
+  return {{"count", s.count},
+          {"lateral_rmse_vs_driver_m", SummaryJson(s.rmse_m)},
+          {"duration_s", SummaryJson(s.duration_s)},
+          {"peak_lat_acc_mps2", SummaryJson(s.peak_lat_acc_mps2)},
+          {"rms_lat_acc_mps2", SummaryJson(s.rms_lat_acc_mps2)},
+          {"peak_lat_jerk_mps3", SummaryJson(s.peak_lat_jerk_mps3)},
+          {"safety_penalty_m2", SummaryJson(s.safety_penalty_m2)}};
+}
+
+nlohmann::json FiguresJson(const PlanFigures& f) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  if (!f.planned) return nullptr;
+  return {{"lateral_rmse_vs_driver_m", num(f.rmse_m)}, {"duration_s", num(f.duration_s)},
+          {"peak_lat_acc_mps2", num(f.peak_lat_acc_mps2)}, {"rms_lat_acc_mps2", num(f.rms_lat_acc_mps2)},
+          {"peak_lat_jerk_mps3", num(f.peak_lat_jerk_mps3)}, {"safety_penalty_m2", num(f.safety_penalty_m2)}};
+}
+
+int RunLcPlannerCli(const LcPlannerCliOptions& o) {
+  if (o.examples < 0) throw InvalidParameter("--examples", "must be >= 0");
+  LearnedPlannerComparisonOptions c;
+  c.split = o.split == "train" ? 0 : o.split == "validation" ? 1 : o.split == "test" ? 2 : -1;
+  const std::string model_path = FindModelFile(o.model);
+  const LstmLaneChangePlannerModel model = LoadLstmLaneChangePlanner(model_path);
+  const std::vector<NgsimTrack> tracks = ReadData(o.data);
+  const auto t0 = std::chrono::steady_clock::now();
+  const LearnedPlannerComparison r = CompareLearnedPlanner(tracks, model, c);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json records = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.records.size(); ++i) {
+    const LearnedPlannerRecord& x = r.records[i];
+    nlohmann::json j = {{"vehicle_id", x.vehicle_id},   {"start_time_s", x.start_time_s},
+                        {"direction", x.direction > 0 ? "left" : "right"},
+                        {"lane_width_m", x.lane_width_m}, {"leader", x.leader},
+                        {"cubic_status", x.cubic_status}, {"cubic_gap_rejected_with_leader", x.cubic_gap_rejected_with_leader},
+                        {"driver", FiguresJson(x.driver)}, {"cubic", FiguresJson(x.cubic)}, {"lstm", FiguresJson(x.lstm)}};
+    if (i < static_cast<std::size_t>(o.examples)) {
+      nlohmann::json cy = nlohmann::json::array();
+      for (double v : x.cubic_y_m) cy.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));
+      j["profiles"] = {{"t_s", x.t_s}, {"driver_y_m", x.driver_y_m}, {"cubic_y_m", cy}, {"lstm_y_m", x.lstm_y_m}};
+    }
+    records.push_back(std::move(j));
+  }
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  nlohmann::json out = {
+      {"split", o.split},
+      {"lane_changes", r.changes},
+      {"without_window", r.without_window},
+      {"compared", r.records.size()},
+      {"cubic_planned", r.cubic_planned},
+      {"summary", {{"driver", PlannerSummaryJson(r.driver)}, {"cubic", PlannerSummaryJson(r.cubic)}, {"lstm", PlannerSummaryJson(r.lstm)}}},
+      {"rmse_lstm_minus_cubic_m", {{"mean", num(r.rmse_lstm_minus_cubic_m.mean)},
+                                   {"ci95", {num(r.rmse_lstm_minus_cubic_m.lower), num(r.rmse_lstm_minus_cubic_m.upper)}},
+                                   {"pairs", r.rmse_lstm_minus_cubic_m.count}}},
+      {"lstm_rmse_below_cubic_count", r.lstm_rmse_below_cubic},
+      {"records", records},
+      {"provenance", ProvenanceJson()},
+      {"settings", {{"data", o.data}, {"model", model_path}, {"model_name", model.name},
+                    {"bootstrap", {{"resamples", c.bootstrap_resamples}, {"seed", c.bootstrap_seed}, {"coverage", c.coverage}}},
+                    {"sample_step_s", c.sample_step_s},
+                    {"smoothing", {{"filter", "savitzky-golay"}, {"half_window", c.data.detector.smoothing.half_window},
+                                   {"order", c.data.detector.smoothing.order}}}}},
+      {"wall_time_s", wall_s}};
+  WriteFileAtomically(o.json_path, [&](std::ostream& os) { os << out.dump(1) << '\n'; });
+  if (!o.quiet) {
+    std::cout << "lane changes of the " << o.split << " split: " << r.changes << " detected, " << r.records.size()
+              << " with a situation window; the cubic planned " << r.cubic_planned << "\n";
+    std::cout << "mean [95 % bootstrap interval] (median)\n" << std::left << std::setw(8) << "" << std::right;
+    for (const char* h : {"lateral RMSE m", "duration s", "peak lat acc", "RMS lat acc", "peak lat jerk"}) std::cout << std::setw(27) << h;
+    std::cout << "\n";
+    const auto cell = [](const FigureSummary& f) {
+      return Fmt(nlohmann::json(f.mean.mean)) + " [" + Fmt(nlohmann::json(f.mean.lower)) + ", " + Fmt(nlohmann::json(f.mean.upper)) +
+             "] (" + Fmt(nlohmann::json(f.median)) + ")";
+    };
+    for (const auto& [who, s] : {std::pair<const char*, const PlannerSummary*>{"driver", &r.driver}, {"cubic", &r.cubic}, {"lstm", &r.lstm}}) {
+      std::cout << std::left << std::setw(8) << who << std::right;
+      std::cout << std::setw(27) << (std::string(who) == "driver" ? std::string("-") : cell(s->rmse_m));
+      for (const FigureSummary* f : {&s->duration_s, &s->peak_lat_acc_mps2, &s->rms_lat_acc_mps2, &s->peak_lat_jerk_mps3})
+        std::cout << std::setw(27) << cell(*f);
+      std::cout << "\n";
+    }
+    std::cout << "RMSE lstm - cubic (paired, " << r.rmse_lstm_minus_cubic_m.count << " changes): " << Fmt(nlohmann::json(r.rmse_lstm_minus_cubic_m.mean), 3)
+              << " m [" << Fmt(nlohmann::json(r.rmse_lstm_minus_cubic_m.lower), 3) << ", "
+              << Fmt(nlohmann::json(r.rmse_lstm_minus_cubic_m.upper), 3) << "]; lstm closer in " << r.lstm_rmse_below_cubic << "\n";
+    std::cout << "safety penalty (loss term, m^2): driver " << cell(r.driver.safety_penalty_m2) << ", lstm "
+              << cell(r.lstm.safety_penalty_m2) << "\n";
+    std::cout << "wrote " << o.json_path << " (" << std::fixed << std::setprecision(1) << wall_s << " s)\n";
+  }
+  return kExitOk;
+}
+
 nlohmann::json CellJson(const GapSweepCell& c) {
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   return {{"sweep", c.sweep},
@@ -351,6 +460,22 @@ static const SubcommandRegistrar kAnalyzeLaneChanges("analyze lane-changes", [](
   sub->add_flag("!--no-plot", o->plot, "Do not run scripts/plot_analysis.py");
   sub->add_flag("-q,--quiet", o->quiet, "No table");
   sub->callback([o, &run] { run = [o] { return RunLaneChanges(*o); }; });
+});
+
+static const SubcommandRegistrar kAnalyzeLcPlanner("analyze lc-planner", [](CLI::App& app, Runner& run) {
+  CLI::App* analyze = GetOrAddSubcommand(app, "analyze", "Planned lane changes against real drivers; gap sweeps");
+  auto o = std::make_shared<LcPlannerCliOptions>();
+  CLI::App* sub = analyze->add_subcommand(
+      "lc-planner", "The learned (LSTM) and the cubic lane-change planner against the drivers on a split of NGSIM lane changes");
+  sub->add_option("--data", o->data, "NGSIM subset directory (with tracks/ or the CSVs) or official export CSV")->required();
+  sub->add_option("--model", o->model, "lc-planner model file or name")->capture_default_str();
+  sub->add_option("--json", o->json_path, "Result JSON (written atomically)")->required()->check(kWritableFile);
+  sub->add_option("--split", o->split, "Which split of the lane changes")->check(CLI::IsMember({"train", "validation", "test", "all"}))->capture_default_str();
+  sub->add_option("--examples", o->examples, "Records that keep their sampled profiles in the JSON")->capture_default_str();
+  sub->add_flag("-q,--quiet", o->quiet, "No table");
+  sub->footer(HelpFooter(
+      "  safelane analyze lc-planner --data ../shared/data/ngsim-us101-subset/tracks --json results/lc-planner/test.json"));
+  sub->callback([o, &run] { run = [o] { return RunLcPlannerCli(*o); }; });
 });
 
 static const SubcommandRegistrar kAnalyzeGapSweep("analyze gap-sweep", [](CLI::App& app, Runner& run) {

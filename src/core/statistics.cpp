@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -87,6 +88,34 @@ double StudentTCritical(int dof, double coverage) {
     (StudentTCentralProbability(mid, dof) < coverage ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+BootstrapInterval BootstrapMean(const std::vector<double>& values, double coverage, int resamples, std::uint64_t seed) {
+  if (resamples < 1) throw std::invalid_argument("BootstrapMean: resamples must be at least 1");
+  if (!(coverage > 0.0 && coverage < 1.0)) throw std::invalid_argument("BootstrapMean: coverage must be in (0, 1)");
+  std::vector<double> v;
+  for (double x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  BootstrapInterval b;
+  b.count = static_cast<int>(v.size());
+  if (v.empty()) {
+    b.mean = b.lower = b.upper = std::numeric_limits<double>::quiet_NaN();
+    return b;
+  }
+  const std::size_t n = v.size();
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  b.mean = sum / static_cast<double>(n);
+  std::mt19937_64 rng(seed);
+  std::vector<double> means(static_cast<std::size_t>(resamples));
+  for (double& m : means) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) s += v[static_cast<std::size_t>(rng() % n)];
+    m = s / static_cast<double>(n);
+  }
+  b.lower = Quantile(means, 0.5 * (1.0 - coverage), NonFinite::kKeep, b.mean);
+  b.upper = Quantile(means, 0.5 * (1.0 + coverage), NonFinite::kKeep, b.mean);
+  return b;
 }
 
 }  // namespace safelane

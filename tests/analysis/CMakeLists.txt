@@ -1,6 +1,6 @@
 safelane_add_test(test_analysis LABEL unit
   SOURCES test_detection.cpp test_comparison.cpp test_gap_sweep.cpp test_lane_change_report.cpp
-    test_training_data.cpp
+    test_training_data.cpp test_learned_planner_comparison.cpp
   DEPS safelane::analysis)
 
 # Runs `safelane analyze lane-changes` on the first tracks of the NGSIM subset

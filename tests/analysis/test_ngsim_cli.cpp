@@ -78,3 +78,41 @@ TEST_CASE("analyze gap-sweep writes its cells", "[integration][analysis]") {
   safelane::test::CheckProvenanceBlock(j.at("provenance"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("train --model lc-planner and analyze lc-planner on the subset write the documented files", "[integration][analysis]") {
+  SAFELANE_REQUIRE_SHARED_SUBSET(data, "");
+  const auto dir = TempDir("lc-planner");
+  const std::string model = (dir / "lc.json").string(), json = (dir / "test.json").string();
+  // Three epochs: the files' shape, not the model's quality (docs/lane-change-planner.md has that).
+  REQUIRE(Run("train --data " + data + "/tracks --model lc-planner --out " + model + " --epochs 3 --seed 2 --quiet") == 0);
+  {
+    std::ifstream in(model);
+    const nlohmann::json m = nlohmann::json::parse(in);
+    CHECK(m["format"] == "safelane-prediction-model");
+    CHECK(m["content"]["kind"] == "lc-planner");
+    CHECK(m["content"]["training"]["epochs"] == 3);
+    CHECK(m["content"]["training"]["data"]["examples"]["train"].get<int>() > 100);
+    CHECK(m["content"]["metrics"]["drivers_safety"]["test"].is_number());
+  }
+  // A planner model is not a predictor: evaluate refuses it as bad input.
+  CHECK(Run("evaluate --data " + data + "/tracks --model " + model) != 0);
+  REQUIRE(Run("analyze lc-planner --data " + data + " --model " + model + " --json " + json + " --quiet") == 0);
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  CHECK(j["split"] == "test");
+  REQUIRE(j["compared"].get<int>() > 20);
+  CHECK(j["records"].size() == j["compared"].get<std::size_t>());
+  for (const char* who : {"driver", "cubic", "lstm"})
+    for (const char* f : {"duration_s", "peak_lat_acc_mps2", "rms_lat_acc_mps2", "peak_lat_jerk_mps3"}) {
+      INFO(who << "." << f);
+      const nlohmann::json& s = j["summary"][who][f];
+      CHECK(s["mean"].is_number());
+      CHECK(s["ci95"][0].get<double>() <= s["mean"].get<double>());
+      CHECK(s["ci95"][1].get<double>() >= s["mean"].get<double>());
+    }
+  CHECK(j["summary"]["lstm"]["lateral_rmse_vs_driver_m"]["mean"].get<double>() > 0.0);
+  CHECK(j["summary"]["cubic"]["lateral_rmse_vs_driver_m"]["mean"].get<double>() > 0.0);
+  CHECK(j["rmse_lstm_minus_cubic_m"]["pairs"] == j["cubic_planned"]);
+  safelane::test::CheckProvenanceBlock(j.at("provenance"));
+  std::filesystem::remove_all(dir);
+}

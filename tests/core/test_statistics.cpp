@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -84,4 +85,37 @@ TEST_CASE("StudentTCritical matches tabulated quantiles", "[unit][core]") {
   }
   CHECK_THROWS_AS(StudentTCritical(0, 0.95), std::invalid_argument);
   CHECK_THROWS_AS(StudentTCritical(3, 1.0), std::invalid_argument);
+}
+
+TEST_CASE("bootstrap mean: the interval of a sample against the normal theory and its corner cases", "[statistics]") {
+  // 400 values of a standard normal: the bootstrap interval of the mean is close to the normal
+  // theory's mean -+ 1.96 s / sqrt(n). Tolerance 0.2 of the half-width: the Monte-Carlo error of
+  // 4000 resamples on a quantile of the mean (about 2 %) plus the sample's own skewness.
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> z(0.0, 1.0);
+  std::vector<double> v(400);
+  for (double& x : v) x = z(rng);
+  double m = 0.0, ss = 0.0;
+  for (double x : v) m += x;
+  m /= v.size();
+  for (double x : v) ss += (x - m) * (x - m);
+  const double half = 1.959964 * std::sqrt(ss / (v.size() - 1)) / std::sqrt(static_cast<double>(v.size()));
+  const BootstrapInterval b = BootstrapMean(v, 0.95, 4000, 1);
+  CHECK(b.count == 400);
+  CHECK(b.mean == Approx(m).margin(1e-12));
+  CHECK(b.lower == Approx(m - half).margin(0.2 * half));
+  CHECK(b.upper == Approx(m + half).margin(0.2 * half));
+  // Reproducible for a seed, different for another.
+  const BootstrapInterval again = BootstrapMean(v, 0.95, 4000, 1), other = BootstrapMean(v, 0.95, 4000, 2);
+  CHECK(again.lower == b.lower);
+  CHECK(again.upper == b.upper);
+  CHECK(other.lower != b.lower);
+  // Non-finite values are left out; one value is its own interval; none gives NaN.
+  const BootstrapInterval one = BootstrapMean({2.5, std::numeric_limits<double>::quiet_NaN()}, 0.95, 100, 1);
+  CHECK(one.count == 1);
+  CHECK(one.lower == 2.5);
+  CHECK(one.upper == 2.5);
+  CHECK(std::isnan(BootstrapMean({}, 0.95, 100, 1).mean));
+  CHECK_THROWS_AS(BootstrapMean(v, 1.0, 100, 1), std::invalid_argument);
+  CHECK_THROWS_AS(BootstrapMean(v, 0.95, 0, 1), std::invalid_argument);
 }

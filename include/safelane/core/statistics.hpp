@@ -1,6 +1,7 @@
 #pragma once
 // Sample statistics used by the metrics, the Monte-Carlo summaries, the NMPC benchmark and the
 // lane-change analysis: one definition of a quantile for all of them.
+#include <cstdint>
 #include <vector>
 
 namespace safelane {
@@ -31,5 +32,17 @@ double Quantile(std::vector<double> values, double q, NonFinite non_finite, doub
 /// A&S 26.7.5 about the normal quantile (error below 1e-9 there). Throws std::invalid_argument
 /// for dof < 1 or coverage outside (0, 1).
 double StudentTCritical(int dof, double coverage);
+
+/// A mean and its percentile-bootstrap interval (Efron & Tibshirani 1993, ch. 13): the
+/// (1 - coverage)/2 and (1 + coverage)/2 quantiles (Quantile above) of the means of `resamples`
+/// resamples with replacement of the finite values. The resampling draws indices with
+/// std::mt19937_64 seeded with `seed` (index = draw mod n, the same on every platform), so the
+/// interval is reproducible. An empty sample gives NaN for all three, a single value that value.
+/// Throws std::invalid_argument for resamples < 1 or coverage outside (0, 1).
+struct BootstrapInterval {
+  double mean = 0.0, lower = 0.0, upper = 0.0;
+  int count = 0;  ///< finite values used
+};
+BootstrapInterval BootstrapMean(const std::vector<double>& values, double coverage, int resamples, std::uint64_t seed);
 
 }  // namespace safelane
