@@ -21,12 +21,12 @@ WHAT = {
     "dynamics": "kinematic and dynamic bicycle models, tyres, vehicle parameters, CVODE integrator",
     "prediction": "NGSIM readers, data protocol, CV/CA/NIO/LSTM/intention predictors, training, evaluation",
     "safety": "Gipps distance with body length, RSS, RAI, surrogate measures, collision test",
-    "planning": "cubic lane-change path and its NLopt tuning; the lane-change decision layer (gap acceptance, abort, point of no return, corridor, car following)",
+    "planning": "cubic lane-change path and its NLopt tuning; the learned (LSTM) lane-change planner; the lane-change decision layer (gap acceptance, abort, point of no return, corridor, car following)",
     "control": "nonlinear MPC on Ipopt (NLP, derivatives, warm starts, fallbacks, real-time mode)",
     "traffic": "IDM, MOBIL, drivers and their distributions, the traffic world, scenarios and randomised families",
     "sim": "the closed loop: ego plant, observer, controllers (IDM baseline, MPC with its predictor), oracle predictor, episodes",
     "experiment": "comparison of variants and its metrics, Monte-Carlo sweeps (journal, resume, shards, merge, workers, MPI), traffic data sets, configuration files",
-    "analysis": "planned lane changes against NGSIM drivers, gap sweeps",
+    "analysis": "planned lane changes against NGSIM drivers, training data and comparison of the learned planner, gap sweeps",
 }
 
 
