@@ -13,6 +13,7 @@ LearnedPlannerComparisonOptions::LearnedPlannerComparisonOptions() { cubic.close
 
 void LearnedPlannerComparisonOptions::Validate(const std::string& prefix) const {
   data.Validate(prefix + ".data");
+  correction.Validate(prefix + ".correction");
   cubic.Validate(prefix + ".cubic");
   if (split < -1 || split > 2) throw InvalidParameter(prefix + ".split", "must be -1 (all), 0, 1 or 2");
   detail::RequirePositive(sample_step_s, prefix + ".sample_step_s");
@@ -176,6 +177,17 @@ LearnedPlannerComparison CompareLearnedPlanner(const std::vector<NgsimTrack>& tr
       r.lstm.safety_penalty_m2 =
           SafetyPenalty<double>(OutputsOf(lp.lateral_fraction, lp.longitudinal_residual_m, lp.duration_s, model.normalisation), {&e},
                                 model.normalisation, model.safety, nullptr);
+      // The rule-based check and correction against the recorded leader, and the driver's own check.
+      const ComparisonScene scene = SceneOfChange(lt, h, o.cubic);
+      const LaneChangePlanner fallback(LaneChangePlannerParameters{}, DefaultSafeDistanceModel(), scene.road);
+      r.correction = CorrectLearnedPlan(lp, scene.request, scene.leader, fallback, o.correction);
+      LearnedLaneChangePlan own;
+      own.duration_s = e.duration_s;
+      own.lateral_fraction = e.lateral_fraction;
+      own.longitudinal_residual_m = e.longitudinal_residual_m;
+      r.driver_check = CheckLearnedPlan(own, scene.request, scene.road, scene.leader, fallback.safe_distance_model(), 0.0, o.correction);
+      ++out.correction_outcomes[static_cast<int>(r.correction.outcome)];
+      if (r.driver_check.margin_m < 0.0) ++out.driver_violations;
       // Profiles, RMSE and comfort.
       const auto rmse = [&](const std::function<double(double)>& y, double duration) {
         const int n = static_cast<int>(std::ceil(std::max(duration, e.duration_s) / dt - 1e-9));

@@ -77,47 +77,12 @@ ComfortFigures HumanFigures(const HumanLaneChange& h) {
   return c;
 }
 
-// The human's change as a two-lane road (lane width = its lateral offset) and the request of a
-// planned change from the human's start: local x from the human's start (vehicle centre = front
-// centre - L/2), y as recorded.
-struct LocalScene {
-  Highway road;
-  LaneChangeRequest request;
-};
-
-LocalScene SceneOf(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
-  const double offset = h.end_y_m - h.start_y_m;
-  HighwayParameters hp;
-  hp.lane_count = 2;
-  hp.lane_width_m = std::abs(offset);
-  hp.first_lane_center_y_m = offset > 0 ? h.start_y_m : h.end_y_m;
-  hp.reference_y_m = hp.first_lane_center_y_m;
-  LaneChangeRequest req;
-  req.ego.t_s = 0.0;
-  req.ego.x_m = -0.5 * track.geometry.length_m;  // centre; the front is at the local origin
-  req.ego.y_m = h.start_y_m;
-  req.ego.heading_rad = std::clamp(h.start_heading_rad, -1.0, 1.0);
-  req.ego.speed_mps = h.start_speed_mps;
-  req.ego_geometry = options.vehicle.geometry;
-  req.source_lane = offset > 0 ? 1 : 2;
-  req.target_lane = offset > 0 ? 2 : 1;
-  req.planned_accel_mps2 = 0.0;
-  return {Highway(hp), req};
-}
-
 // The plan with the recorded leader (at constant speed) when there is one; without it when that
 // gap is rejected. `obstacles` keeps what the accepted plan was made against.
-LaneChangePlan PlanAgainstLeader(const LocalScene& scene, const HumanLaneChange& h, const LaneChangeComparisonOptions& options,
+LaneChangePlan PlanAgainstLeader(const ComparisonScene& scene, const LaneChangeComparisonOptions& options,
                                  std::vector<VehicleTrack>& obstacles, PlannedComparison& out) {
-  const double horizon = options.planner.max_start_delay_s + options.planner.max_duration_s + options.tail_s + 5.0;
-  if (std::isfinite(h.leader_gap_m) && std::isfinite(h.leader_speed_mps)) {
-    VehicleGeometry lg;
-    lg.length_m = options.leader_length_m;
-    // Leader's centre: ego front + front-to-front gap - half the leader's length.
-    obstacles.push_back(ConstantSpeedTrack(1, h.leader_gap_m - 0.5 * lg.length_m, h.start_y_m,
-                                           std::max(0.0, h.leader_speed_mps), lg, horizon, kLeaderSampleStep_s));
-    out.leader_constrained = true;
-  }
+  obstacles = scene.leader;
+  out.leader_constrained = !obstacles.empty();
   const LaneChangePlanner planner(options.planner, DefaultSafeDistanceModel(), scene.road);
   LaneChangePlan plan = planner.Plan(scene.request, obstacles);
   if (!plan.accepted() && out.leader_constrained) {
@@ -130,7 +95,7 @@ LaneChangePlan PlanAgainstLeader(const LocalScene& scene, const HumanLaneChange&
 
 // The MPC on the CVODE plant tracking the plan from the human's start state: path and time
 // errors, peak lateral acceleration, solver faults, and whether the target lane was reached.
-void TrackInClosedLoop(const LocalScene& scene, const LaneChangePlan& plan, const std::vector<VehicleTrack>& obstacles,
+void TrackInClosedLoop(const ComparisonScene& scene, const LaneChangePlan& plan, const std::vector<VehicleTrack>& obstacles,
                        const HumanLaneChange& h, double half_len, const LaneChangeComparisonOptions& options,
                        PlannedComparison& out) {
   const LaneChangeRequest& req = scene.request;
@@ -229,6 +194,38 @@ void MeasureTrackedComfort(const LaneChangePlan& plan, const LaneChangeCompariso
 
 }  // namespace
 
+// The human's change as a two-lane road (lane width = its lateral offset) and the request of a
+// planned change from the human's start: local x from the human's start (vehicle centre = front
+// centre - L/2), y as recorded; the recorded leader at constant speed.
+ComparisonScene SceneOfChange(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
+  const double offset = h.end_y_m - h.start_y_m;
+  HighwayParameters hp;
+  hp.lane_count = 2;
+  hp.lane_width_m = std::abs(offset);
+  hp.first_lane_center_y_m = offset > 0 ? h.start_y_m : h.end_y_m;
+  hp.reference_y_m = hp.first_lane_center_y_m;
+  LaneChangeRequest req;
+  req.ego.t_s = 0.0;
+  req.ego.x_m = -0.5 * track.geometry.length_m;  // centre; the front is at the local origin
+  req.ego.y_m = h.start_y_m;
+  req.ego.heading_rad = std::clamp(h.start_heading_rad, -1.0, 1.0);
+  req.ego.speed_mps = h.start_speed_mps;
+  req.ego_geometry = options.vehicle.geometry;
+  req.source_lane = offset > 0 ? 1 : 2;
+  req.target_lane = offset > 0 ? 2 : 1;
+  req.planned_accel_mps2 = 0.0;
+  ComparisonScene scene{Highway(hp), req, {}};
+  if (std::isfinite(h.leader_gap_m) && std::isfinite(h.leader_speed_mps)) {
+    const double horizon = options.planner.max_start_delay_s + options.planner.max_duration_s + options.tail_s + 5.0;
+    VehicleGeometry lg;
+    lg.length_m = options.leader_length_m;
+    // Leader's centre: ego front + front-to-front gap - half the leader's length.
+    scene.leader.push_back(ConstantSpeedTrack(1, h.leader_gap_m - 0.5 * lg.length_m, h.start_y_m,
+                                              std::max(0.0, h.leader_speed_mps), lg, horizon, kLeaderSampleStep_s));
+  }
+  return scene;
+}
+
 // Phases: the human's figures and path, the scene in local coordinates, the plan (against the
 // recorded leader when it allows one), its comfort and path, then optionally the closed loop.
 PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options) {
@@ -239,9 +236,9 @@ PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChang
   for (std::size_t i = h.start_index; i <= h.end_index && i < track.size(); ++i)
     out.human_path.push_back({track.dt_s * static_cast<double>(i - h.start_index), track.x_m[i] - h.start_x_m, track.y_m[i]});
 
-  const LocalScene scene = SceneOf(track, h, options);
+  const ComparisonScene scene = SceneOfChange(track, h, options);
   std::vector<VehicleTrack> obstacles;
-  const LaneChangePlan plan = PlanAgainstLeader(scene, h, options, obstacles, out);
+  const LaneChangePlan plan = PlanAgainstLeader(scene, options, obstacles, out);
   out.status = ToString(plan.status);
   out.message = plan.message;
   if (!plan.accepted()) return out;

@@ -315,6 +315,16 @@ int RunLcPlannerCli(const LcPlannerCliOptions& o) {
                         {"lane_width_m", x.lane_width_m}, {"leader", x.leader},
                         {"cubic_status", x.cubic_status}, {"cubic_gap_rejected_with_leader", x.cubic_gap_rejected_with_leader},
                         {"driver", FiguresJson(x.driver)}, {"cubic", FiguresJson(x.cubic)}, {"lstm", FiguresJson(x.lstm)}};
+    const auto margin = [&](const LearnedPlanMargin& m) {
+      return nlohmann::json{{"margin_m", std::isfinite(m.margin_m) ? nlohmann::json(m.margin_m) : nlohmann::json(nullptr)},
+                            {"critical_time_s", std::isfinite(m.critical_time_s) ? nlohmann::json(m.critical_time_s) : nlohmann::json(nullptr)}};
+    };
+    j["correction"] = {{"outcome", ToString(x.correction.outcome)},
+                       {"start_delay_s", x.correction.start_delay_s},
+                       {"delays_tried", x.correction.delays_tried},
+                       {"undelayed", margin(x.correction.undelayed)},
+                       {"cubic_status", x.correction.cubic ? nlohmann::json(ToString(x.correction.cubic->status)) : nlohmann::json(nullptr)}};
+    j["driver_check"] = margin(x.driver_check);
     if (i < static_cast<std::size_t>(o.examples)) {
       nlohmann::json cy = nlohmann::json::array();
       for (double v : x.cubic_y_m) cy.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));
@@ -334,6 +344,9 @@ int RunLcPlannerCli(const LcPlannerCliOptions& o) {
                                    {"ci95", {num(r.rmse_lstm_minus_cubic_m.lower), num(r.rmse_lstm_minus_cubic_m.upper)}},
                                    {"pairs", r.rmse_lstm_minus_cubic_m.count}}},
       {"lstm_rmse_below_cubic_count", r.lstm_rmse_below_cubic},
+      {"correction", {{"learned", r.correction_outcomes[0]}, {"learned-delayed", r.correction_outcomes[1]},
+                      {"cubic-fallback", r.correction_outcomes[2]}, {"rejected", r.correction_outcomes[3]},
+                      {"drivers_failing_the_check", r.driver_violations}}},
       {"records", records},
       {"provenance", ProvenanceJson()},
       {"settings", {{"data", o.data}, {"model", model_path}, {"model_name", model.name},
@@ -365,6 +378,9 @@ int RunLcPlannerCli(const LcPlannerCliOptions& o) {
               << Fmt(nlohmann::json(r.rmse_lstm_minus_cubic_m.upper), 3) << "]; lstm closer in " << r.lstm_rmse_below_cubic << "\n";
     std::cout << "safety penalty (loss term, m^2): driver " << cell(r.driver.safety_penalty_m2) << ", lstm "
               << cell(r.lstm.safety_penalty_m2) << "\n";
+    std::cout << "rule-based check of the LSTM plans against the recorded leader: " << r.correction_outcomes[0] << " kept, "
+              << r.correction_outcomes[1] << " delayed, " << r.correction_outcomes[2] << " replaced by the cubic, "
+              << r.correction_outcomes[3] << " rejected; drivers' own changes failing the same check: " << r.driver_violations << "\n";
     std::cout << "wrote " << o.json_path << " (" << std::fixed << std::setprecision(1) << wall_s << " s)\n";
   }
   return kExitOk;

@@ -80,6 +80,22 @@ TEST_CASE("learned planner comparison: an LSTM that plans the driver's change ma
   CHECK(r.lstm.rmse_m.mean.lower == Approx(r.records[0].lstm.rmse_m).epsilon(1e-12));
   CHECK(r.rmse_lstm_minus_cubic_m.mean < 0.0);
   CHECK(r.lstm_rmse_below_cubic == 3);
+  // No leader: nothing to correct.
+  CHECK(r.correction_outcomes[static_cast<int>(LearnedPlanOutcome::kLearned)] == 3);
+  CHECK(r.driver_violations == 0);
+
+  // A leader 10 m ahead (front to front) at the same speed: the Gipps distance at 20 m/s is
+  // 18.5 m between centres, so the driver's change and the same learned plan fail the check
+  // while the bodies overlap, no delay helps, and the cubic rejects the gap too.
+  std::vector<NgsimTrack> close = tracks;
+  for (NgsimTrack& t : close)
+    for (NgsimRecord& rec : t.records) rec.gap_m = 10.0;
+  const LearnedPlannerComparison c = CompareLearnedPlanner(close, m, o);
+  REQUIRE(c.records.size() == 3);
+  CHECK(c.driver_violations == 3);
+  CHECK(c.correction_outcomes[static_cast<int>(LearnedPlanOutcome::kRejected)] == 3);
+  CHECK(c.records[0].correction.undelayed.margin_m == Approx(c.records[0].driver_check.margin_m).margin(0.05));
+  CHECK(c.records[0].correction.undelayed.margin_m < -8.0);
 
   // A plan twice as slow: a larger RMSE and a duration that says so.
   m.normalisation.output_mean.back() = 2.0 * e.duration_s;

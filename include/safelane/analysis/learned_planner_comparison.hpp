@@ -20,6 +20,10 @@
 //  - duration;
 //  - the safety penalty of the loss (the drivers' and the LSTM's plans; the cubic's is checked
 //    by its own planner).
+// The rule-based check (planning/learned_plan_correction.hpp) of the LSTM's plan, and of the
+// driver's own change, against the recorded leader in the comparison's scene (SceneOfChange):
+// the LSTM's plan kept, delayed, replaced by the cubic planner (the closed loop's planner
+// parameters: it may delay the start) or rejected; each correction is recorded.
 // The summary gives, per planner, the mean with a percentile-bootstrap 95 % interval
 // (core/statistics.hpp) and the median of each figure, and the paired difference of the RMSEs.
 #include <string>
@@ -28,6 +32,7 @@
 #include "safelane/analysis/lane_change_training_data.hpp"
 #include "safelane/analysis/planner_vs_drivers.hpp"
 #include "safelane/core/statistics.hpp"
+#include "safelane/planning/learned_plan_correction.hpp"
 #include "safelane/planning/lstm_lane_change_planner.hpp"
 
 namespace safelane {
@@ -40,6 +45,7 @@ struct LearnedPlannerComparisonOptions {
   double coverage = 0.95;
   int bootstrap_resamples = 4000;
   std::uint64_t bootstrap_seed = 1;
+  LearnedPlanCorrectionOptions correction;
   void Validate(const std::string& prefix = "lc_planner_comparison") const;
   LearnedPlannerComparisonOptions();
 };
@@ -61,6 +67,8 @@ struct LearnedPlannerRecord {
   std::string cubic_status;
   bool cubic_gap_rejected_with_leader = false;
   PlanFigures driver, cubic, lstm;
+  LearnedPlanCorrection correction;   ///< of the LSTM's plan against the recorded leader
+  LearnedPlanMargin driver_check;     ///< the same check of the driver's own change
   std::vector<double> t_s, driver_y_m, cubic_y_m, lstm_y_m;  ///< the sampled profiles (local frame)
 };
 
@@ -82,6 +90,10 @@ struct LearnedPlannerComparison {
   int cubic_planned = 0;
   BootstrapInterval rmse_lstm_minus_cubic_m;  ///< paired, over the changes both planned
   int lstm_rmse_below_cubic = 0;
+  /// Outcomes of the rule-based correction of the LSTM's plans: learned, learned-delayed,
+  /// cubic-fallback, rejected (LearnedPlanOutcome order).
+  int correction_outcomes[4] = {0, 0, 0, 0};
+  int driver_violations = 0;  ///< drivers' own changes that fail the same check
 };
 
 /// Runs the comparison on the tracks of the options' split. Throws InvalidParameter on invalid

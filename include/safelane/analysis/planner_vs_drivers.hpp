@@ -99,6 +99,16 @@ struct PlannedComparison {
   std::vector<ComparisonSample> human_path, planned_path, simulated_path;  ///< for plots
 };
 
+/// The frame of the header for the change `h`: the local two-lane road, the planner's request
+/// from the human's start (ego centre at x = -L/2, the front at the origin), and the recorded
+/// leader (when the data has one) as a constant-speed track in the source lane.
+struct ComparisonScene {
+  Highway road;
+  LaneChangeRequest request;
+  std::vector<VehicleTrack> leader;
+};
+ComparisonScene SceneOfChange(const LateralTrack& track, const HumanLaneChange& h, const LaneChangeComparisonOptions& options);
+
 /// Plans (and tracks) the change `h` of `track`. Never throws for planner or solver outcomes
 /// (statuses); throws InvalidParameter on invalid options.
 PlannedComparison ComparePlanned(const LateralTrack& track, const HumanLaneChange& h,
