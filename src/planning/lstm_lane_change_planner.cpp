@@ -311,11 +311,19 @@ LstmLaneChangePlannerModel LoadLstmLaneChangePlanner(const std::string& path) {
                                     LstmLaneChangePlannerModel::kKind + "')");
     LstmLaneChangePlannerModel m;
     const json& a = content.at("architecture");
-    if (a.at("features").get<int>() != kLaneChangeFeatureCount)
+    // Integers checked before the cast (a float or a huge value must not reach int unchecked);
+    // their ranges by Validate below.
+    const auto integer = [&](const char* key) {
+      const json& v = a.at(key);
+      if (!v.is_number_integer() || v.get<long long>() < -1000000 || v.get<long long>() > 1000000)
+        throw InputError(path, 0, std::string("architecture.") + key + " must be an integer, got " + v.dump());
+      return static_cast<int>(v.get<long long>());
+    };
+    if (integer("features") != kLaneChangeFeatureCount)
       throw InputError(path, 0, "architecture.features must be " + std::to_string(kLaneChangeFeatureCount));
-    m.architecture.window_steps = a.at("window_steps").get<int>();
-    m.architecture.profile_points = a.at("profile_points").get<int>();
-    m.architecture.hidden = a.at("hidden").get<int>();
+    m.architecture.window_steps = integer("window_steps");
+    m.architecture.profile_points = integer("profile_points");
+    m.architecture.hidden = integer("hidden");
     m.architecture.Validate();
     m.name = content.at("name");
     const json& n = content.at("normalisation");

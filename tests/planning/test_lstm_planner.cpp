@@ -252,6 +252,16 @@ TEST_CASE("lstm planner: the model file round trip and its checks", "[lstm_plann
   CHECK(p1.LateralFraction(p1.duration_s + 1.0) == p1.lateral_fraction.back());
   // Not a prediction model, and a prediction model's loader says so.
   CHECK_THROWS_WITH(LoadModel(path), Catch::Contains("lane-change planner model"));
+  // Valid checksums over invalid settings: named, before anything is allocated.
+  const std::string content = ReadModelFileContent(path);
+  const std::size_t h = content.find("\"hidden\":");
+  REQUIRE(h != std::string::npos);
+  const std::size_t comma = content.find_first_of(",}", h);
+  WriteModelFileContent(path, content.substr(0, h) + "\"hidden\":2.5" + content.substr(comma));
+  CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("architecture.hidden must be an integer"));
+  WriteModelFileContent(path, content.substr(0, h) + "\"hidden\":100000" + content.substr(comma));
+  CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("hidden") && Catch::Contains("[1, 4096]"));
+  SaveLstmLaneChangePlanner(m, path);
   // A changed byte of the content: checksum mismatch.
   std::string text;
   {
