@@ -9,6 +9,7 @@
 
 #include "safelane/core/error.hpp"
 #include "safelane/prediction/model.hpp"
+#include "prediction/weight_blocks.hpp"
 
 namespace safelane {
 
@@ -257,12 +258,6 @@ LstmLaneChangePlannerModel TrainLstmLaneChangePlanner(const std::vector<const La
 
 namespace {
 
-double Compact(float f) {  // the shortest decimal that reads back to the same float
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(f));
-  return std::strtod(buf, nullptr);
-}
-
 std::vector<double> FiniteVector(const json& j, std::size_t size, const std::string& what, const std::string& path) {
   const std::vector<double> v = j.get<std::vector<double>>();
   if (v.size() != size) throw InputError(path, 0, what + " has " + std::to_string(v.size()) + " values, needs " + std::to_string(size));
@@ -292,14 +287,8 @@ void SaveLstmLaneChangePlanner(const LstmLaneChangePlannerModel& model, const st
   content["duration_s"] = {{"min", model.min_duration_s}, {"max", model.max_duration_s}};
   content["training"] = json::parse(model.training_json);
   content["metrics"] = json::parse(model.metrics_json);
-  json weights = json::array();
   auto& net = const_cast<LstmLaneChangeNetwork<float>&>(model.network);  // Parameters() is non-const; read only here
-  for (auto* p : net.Parameters()) {
-    std::vector<double> values(static_cast<std::size_t>(p->value.size()));
-    for (Eigen::Index i = 0; i < p->value.size(); ++i) values[static_cast<std::size_t>(i)] = Compact(p->value.data()[i]);
-    weights.push_back({{"name", p->name}, {"rows", p->value.rows()}, {"cols", p->value.cols()}, {"values", values}});
-  }
-  content["parameters"] = weights;
+  content["parameters"] = detail::WeightBlocksJson(net.Parameters());
   WriteModelFileContent(path, content.dump());
 }
 
@@ -352,26 +341,7 @@ LstmLaneChangePlannerModel LoadLstmLaneChangePlanner(const std::string& path) {
     m.training_json = content.at("training").dump();
     m.metrics_json = content.at("metrics").dump();
     m.network = LstmLaneChangeNetwork<float>(m.architecture);
-    const json& weights = content.at("parameters");
-    auto params = m.network.Parameters();
-    if (weights.size() != params.size())
-      throw InputError(path, 0, "model has " + std::to_string(weights.size()) + " weight blocks, its architecture needs " +
-                                    std::to_string(params.size()));
-    for (std::size_t k = 0; k < params.size(); ++k) {
-      const json& w = weights[k];
-      auto* p = params[k];
-      if (w.at("name") != p->name || w.at("rows") != p->value.rows() || w.at("cols") != p->value.cols())
-        throw InputError(path, 0, "weight block " + std::to_string(k) + " does not match the architecture ('" + p->name + "')");
-      const json& v = w.at("values");
-      if (static_cast<Eigen::Index>(v.size()) != p->value.size())
-        throw InputError(path, 0, "weight block '" + p->name + "' has the wrong number of values");
-      for (Eigen::Index i = 0; i < p->value.size(); ++i) {
-        const double x = v[static_cast<std::size_t>(i)].get<double>();
-        if (!(std::abs(x) <= std::numeric_limits<float>::max()))
-          throw InputError(path, 0, "weight block '" + p->name + "' value " + std::to_string(i) + " is not a finite float");
-        p->value.data()[i] = static_cast<float>(x);
-      }
-    }
+    detail::ReadWeightBlocks(content.at("parameters"), m.network.Parameters(), path);
     return m;
   } catch (const json::exception& e) {
     throw InputError(path, 0, std::string("malformed lane-change planner model: ") + e.what());

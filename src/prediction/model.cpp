@@ -16,6 +16,7 @@
 #include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
+#include "prediction/weight_blocks.hpp"
 
 namespace safelane {
 
@@ -136,13 +137,6 @@ std::string RawMemberText(const std::string& text, const std::string& key) {
   }
 }
 
-// A float as the shortest decimal that reads back to the same float (9 significant digits).
-double Compact(float f) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(f));
-  return std::strtod(buf, nullptr);
-}
-
 json ProtocolToJson(const ProtocolOptions& p) {
   return {{"frame_period_s", p.frame_period_s}, {"frame_stride", p.frame_stride}, {"history_steps", p.history_steps},
           {"future_steps", p.future_steps}, {"min_lane_dwell_s", p.min_lane_dwell_s},
@@ -209,14 +203,8 @@ void SaveModel(const PredictionModel& model, const std::string& path) {
                               {"target_scale_m", model.normalisation.target_scale_m}};
   content["training"] = json::parse(model.training_json);
   content["metrics"] = json::parse(model.metrics_json);
-  json weights = json::array();
   auto& nets = const_cast<ModelNetworks<float>&>(model.networks);  // Parameters() is non-const; read only here
-  for (auto* p : nets.Parameters()) {
-    std::vector<double> values(p->value.size());
-    for (Eigen::Index i = 0; i < p->value.size(); ++i) values[i] = Compact(p->value.data()[i]);  // column-major
-    weights.push_back({{"name", p->name}, {"rows", p->value.rows()}, {"cols", p->value.cols()}, {"values", values}});
-  }
-  content["parameters"] = weights;
+  content["parameters"] = detail::WeightBlocksJson(nets.Parameters());
   WriteModelFileContent(path, content.dump());
 }
 
@@ -285,28 +273,7 @@ PredictionModel LoadModel(const std::string& path) {
       throw InputError(path, 0, "normalisation.target_scale_m must be positive and finite");
     m.training_json = content.at("training").dump();
     m.metrics_json = content.at("metrics").dump();
-    const json& weights = content.at("parameters");
-    auto params = m.networks.Parameters();
-    if (weights.size() != params.size())
-      throw InputError(path, 0, "model has " + std::to_string(weights.size()) + " weight blocks, its architecture needs " +
-                                    std::to_string(params.size()));
-    for (std::size_t k = 0; k < params.size(); ++k) {
-      const json& w = weights[k];
-      auto* p = params[k];
-      if (w.at("name") != p->name || w.at("rows") != p->value.rows() || w.at("cols") != p->value.cols())
-        throw InputError(path, 0, "weight block " + std::to_string(k) + " ('" + w.at("name").get<std::string>() +
-                                      "') does not match the architecture ('" + p->name + "' " +
-                                      std::to_string(p->value.rows()) + "x" + std::to_string(p->value.cols()) + ")");
-      const json& v = w.at("values");
-      if (static_cast<Eigen::Index>(v.size()) != p->value.size())
-        throw InputError(path, 0, "weight block '" + p->name + "' has the wrong number of values");
-      for (Eigen::Index i = 0; i < p->value.size(); ++i) {
-        const double x = v[i].get<double>();
-        if (!(std::abs(x) <= std::numeric_limits<float>::max()))  // also rejects NaN; a float cannot hold it
-          throw InputError(path, 0, "weight block '" + p->name + "' value " + std::to_string(i) + " is not a finite float");
-        p->value.data()[i] = static_cast<float>(x);
-      }
-    }
+    detail::ReadWeightBlocks(content.at("parameters"), m.networks.Parameters(), path);
     return m;
   } catch (const json::exception& e) {
     throw InputError(path, 0, std::string("malformed model file: ") + e.what());
