@@ -14,8 +14,9 @@
 //      crossed the marking into the target lane, or cannot stop before it (the point of no return,
 //      LaneChangeDecisionOptions::commit_after_crossing) the change is no longer aborted: the source
 //      lane leaves the MPC's corridor and the target lane's traffic is handled longitudinally;
-//   3. the nonlinear MPC (dynamic bicycle, Gipps keep-out constraints against the predictions)
-//      tracks that reference; its first input is applied. Solver trouble falls back as the MPC
+//   3. the nonlinear MPC (dynamic bicycle, Gipps keep-out constraints against the predictions,
+//      less the vehicles behind in the ego's lane, which the decision layer leaves to their
+//      drivers: LaneChangeDecisionOptions::ignore_followers_in_lane) tracks that reference; its first input is applied. Solver trouble falls back as the MPC
 //      documents (shifted plan, or braking in lane) and is logged.
 #include <functional>
 #include <memory>
@@ -99,7 +100,9 @@ struct MpcStepLog {
   double rai_gap_predicted = 0.0;  ///< max over the horizon: planned ego vs predicted obstacles
   double rai_field_predicted = 0.0;
   double planner_ms = 0.0;         ///< 0 when the planner was not called
-  std::vector<VehicleTrack> predictions;  ///< what the MPC planned against (MPC grid)
+  /// The forecasts of every vehicle in range (MPC grid); the MPC's keep-out constraints are
+  /// built from those LaneChangeDecision::MpcObstacles keeps (followers_ignored left out).
+  std::vector<VehicleTrack> predictions;
   int prediction_faults = 0;       ///< tracks the predictor got wrong (non-finite, absurd), replaced by constant velocity
   std::string prediction_fault;    ///< what was wrong with the first of them
   double reference_speed_mps = 0.0;  ///< the speed the MPC's reference asked for (FollowingSpeed)
