@@ -67,8 +67,8 @@ struct LaneChangeDecisionOptions {
   /// the target lane once a change is committed) are not given to the MPC (MpcObstacles): their
   /// keep-out constraints ask the ego to keep the distance its follower needs, so a car behind
   /// and a braking leader ahead squeezed the plan, and the MPC accelerated toward the braking
-  /// leader to get away from the car behind (lane-change member 159, LSTM-MPC: +2.0 m/s^2 with
-  /// the leader at -4.4 m/s^2, then -5.3 m/s^2; 10-29 Ipopt iterations per step). Keeping the
+  /// leader to get away from the car behind, at many Ipopt iterations per step
+  /// (docs/closed-loop.md, "Followers left to their drivers"). Keeping the
   /// distance is the follower's duty (the rear vehicle's responsibility in RSS, Shalev-Shwartz
   /// et al. 2017, and in traffic law); before the point of no return the target lane's follower
   /// stays in the NLP (the cut-in must leave it its Gipps distance), and every vehicle stays in

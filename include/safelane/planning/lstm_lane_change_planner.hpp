@@ -43,11 +43,10 @@
 // (r) or a shorter change (D) lower the exposure to a leader that is too close. The weight
 // lambda = 0.05 (LaneChangeSafetyPenalty::weight): the drivers' own plans, which are the
 // imitation targets, violate the Gipps distance of the default parameters in most NGSIM
-// changes (congested US-101: their mean penalty is 7.7 m^2 on the training split), so a weight
-// that made the penalty dominate would give up the imitation; with 0.05 the drivers' own
-// plans cost 0.38, about 40 % of the imitation loss at the start of training (0.94), so the
-// penalty shifts the plans where they are unsafe without replacing the drivers' shape
-// (docs/lane-change-planner.md has the measured figures). Exact gradients of the
+// changes (congested US-101), so a weight that made the penalty dominate would give up the
+// imitation; 0.05 makes the drivers' own plans cost a fraction of the imitation loss at the
+// start of training, so the penalty shifts the plans where they are unsafe without replacing
+// the drivers' shape (docs/lane-change-planner.md has the figures). Exact gradients of the
 // whole loss (tests/planning/test_lstm_planner.cpp checks them against central differences).
 #include <cmath>
 #include <functional>
