@@ -153,7 +153,7 @@ LearnedPlannerComparison CompareLearnedPlanner(const std::vector<NgsimTrack>& tr
       r.driver.peak_lat_jerk_mps3 = h.peak_lat_jerk_mps3;
       r.driver.safety_penalty_m2 =
           SafetyPenalty<double>(OutputsOf(e.lateral_fraction, e.longitudinal_residual_m, e.duration_s, model.normalisation), {&e},
-                                model.normalisation, model.safety, nullptr);
+                                model.normalisation, model.safety.AsPlanned(), nullptr);
       // The cubic plan of the existing comparison.
       const PlannedComparison pc = ComparePlanned(lt, h, o.cubic);
       r.cubic_status = pc.status;
@@ -176,7 +176,7 @@ LearnedPlannerComparison CompareLearnedPlanner(const std::vector<NgsimTrack>& tr
       r.lstm.duration_s = lp.duration_s;
       r.lstm.safety_penalty_m2 =
           SafetyPenalty<double>(OutputsOf(lp.lateral_fraction, lp.longitudinal_residual_m, lp.duration_s, model.normalisation), {&e},
-                                model.normalisation, model.safety, nullptr);
+                                model.normalisation, model.safety.AsPlanned(), nullptr);
       // The rule-based check and correction against the recorded leader, and the driver's own check.
       const ComparisonScene scene = SceneOfChange(lt, h, o.cubic);
       const LaneChangePlanner fallback(LaneChangePlannerParameters{}, DefaultSafeDistanceModel(), scene.road);

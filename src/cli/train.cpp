@@ -35,6 +35,7 @@ struct TrainCliOptions {
   ProtocolOptions protocol;  ///< --config's protocol section; --intention-horizon overrides
   bool resume = false, quiet = false, no_test = false;
   LstmPlannerTrainOptions planner;  ///< --model lc-planner
+  std::string safety_timing = ToString(LaneChangeSafetyPenalty{}.timing);
   /// Options given on the command line (lc-planner: the others keep the planner's defaults).
   bool epochs_given = false, patience_given = false, batch_given = false, lr_given = false, clip_given = false;
   std::string command;
@@ -52,6 +53,7 @@ json LossJson(const PlannerLoss& l) { return {{"imitation", l.imitation}, {"safe
 
 int RunTrainLaneChangePlanner(const TrainCliOptions& o) {
   LstmPlannerTrainOptions t = o.planner;
+  t.safety.timing = ParseSafetyPenaltyTiming(o.safety_timing, "--safety-timing");
   t.seed = o.seed;
   if (o.epochs_given) t.max_epochs = o.train.max_epochs;
   if (o.patience_given) t.patience = o.train.patience;
@@ -204,6 +206,11 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
   sub->add_option("--intention-horizon", o->intention_horizon_s, "Label left/right when the crossing is at most this far ahead [s]")->capture_default_str();
   sub->add_option("--planner-hidden", o->planner.architecture.hidden, "lc-planner: LSTM units")->capture_default_str();
   sub->add_option("--safety-weight", o->planner.safety.weight, "lc-planner: weight lambda of the safety penalty")->capture_default_str();
+  sub->add_option("--safety-timing", o->safety_timing,
+                  "lc-planner: lateral timing of the safety penalty: the driver's (it acts on the longitudinal plan alone) "
+                  "or the plan's own")
+      ->check(CLI::IsMember({"driver", "planned"}))
+      ->capture_default_str();
   sub->add_flag("--no-test", o->no_test, "Do not evaluate on the test split after training");
   AddVerbosityFlags(sub, o->quiet);
   sub->footer(HelpFooter(

@@ -27,6 +27,14 @@ void LstmPlannerArchitecture::Validate(const std::string& prefix) const {
   in(hidden, 1, 4096, "hidden");
 }
 
+const char* ToString(SafetyPenaltyTiming t) { return t == SafetyPenaltyTiming::kDriver ? "driver" : "planned"; }
+
+SafetyPenaltyTiming ParseSafetyPenaltyTiming(const std::string& s, const std::string& field) {
+  if (s == "driver") return SafetyPenaltyTiming::kDriver;
+  if (s == "planned") return SafetyPenaltyTiming::kPlanned;
+  throw InvalidParameter(field, "must be 'driver' or 'planned', got '" + s + "'");
+}
+
 void LaneChangeSafetyPenalty::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(weight, prefix + ".weight");
   detail::RequirePositive(smoothing_m, prefix + ".smoothing_m");
@@ -280,6 +288,7 @@ void SaveLstmLaneChangePlanner(const LstmLaneChangePlannerModel& model, const st
   content["normalisation"] = {{"input_mean", model.normalisation.input_mean}, {"input_std", model.normalisation.input_std},
                               {"output_mean", model.normalisation.output_mean}, {"output_std", model.normalisation.output_std}};
   content["safety"] = {{"weight", s.weight}, {"smoothing_m", s.smoothing_m}, {"occupancy_width", s.occupancy_width},
+                       {"timing", ToString(s.timing)},
                        {"gipps", {{"reaction_time_s", s.gipps.reaction_time_s},
                                   {"follower_max_decel_mps2", s.gipps.follower_max_decel_mps2},
                                   {"leader_max_decel_estimate_mps2", s.gipps.leader_max_decel_estimate_mps2},
@@ -333,6 +342,8 @@ LstmLaneChangePlannerModel LoadLstmLaneChangePlanner(const std::string& path) {
     m.safety.gipps.follower_max_decel_mps2 = s.at("gipps").at("follower_max_decel_mps2");
     m.safety.gipps.leader_max_decel_estimate_mps2 = s.at("gipps").at("leader_max_decel_estimate_mps2");
     m.safety.gipps.standstill_margin_m = s.at("gipps").at("standstill_margin_m");
+    // Files written before the timing was a choice were trained with the plan's own timing.
+    m.safety.timing = ParseSafetyPenaltyTiming(s.value("timing", std::string("planned")), path + ": safety.timing");
     m.safety.Validate();
     m.min_duration_s = content.at("duration_s").at("min");
     m.max_duration_s = content.at("duration_s").at("max");

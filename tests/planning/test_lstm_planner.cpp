@@ -31,7 +31,7 @@ LaneChangeExample MakeExample(std::mt19937_64& rng, const LstmPlannerArchitectur
   for (int k = 1; k <= a.profile_points; ++k) {
     const double s = static_cast<double>(k) / a.profile_points;
     e.lateral_fraction.push_back(s * s * s * (10.0 - 15.0 * s + 6.0 * s * s) + 0.02 * u(rng));
-    e.longitudinal_residual_m.push_back(0.5 * u(rng) * s);
+    e.longitudinal_residual_m.push_back(3.0 * u(rng) * s);  // drivers' residuals span metres
   }
   e.neighbours = std::move(n);
   return e;
@@ -68,6 +68,7 @@ TEST_CASE("lstm planner: the safety penalty in closed form", "[lstm_planner]") {
   n.output_std.assign(static_cast<std::size_t>(a.outputs()), 1.0);
   n.output_mean[static_cast<std::size_t>(2 * a.profile_points)] = 5.0;  // z = 0: D = 5 s, f = 0, r = 0
   LaneChangeSafetyPenalty p;
+  p.timing = SafetyPenaltyTiming::kPlanned;  // f, r and D from z (the driver's timing below)
   p.smoothing_m = 1e-4;     // the hinge: softplus -> max(0, e) to 1e-4 m
   p.occupancy_width = 1e-4; // the occupancy: a step
   const double violation = 14.0 - (10.0 - 4.508);
@@ -95,9 +96,26 @@ TEST_CASE("lstm planner: the safety penalty in closed form", "[lstm_planner]") {
     expect += std::pow(std::max(0.0, req - gap), 2) / a.profile_points;
   }
   CHECK(SafetyPenalty<double>(z, {&f}, n, p, nullptr) == Approx(expect).epsilon(1e-6));
+
+  // The driver's timing: f and D are the example's whatever z says. The driver here stays in
+  // the source lane for the first two of five instants and takes 5 s, the plan says it is in
+  // the target lane throughout and takes 1 s: the penalty is the driver's timing's.
+  LaneChangeExample g = e;
+  g.duration_s = 5.0;
+  g.lateral_fraction = {0.0, 0.0, 1.0, 1.0, 1.0};
+  for (int k = 0; k < a.profile_points; ++k) z(k, 0) = 1.0, z(a.profile_points + k, 0) = 0.0;
+  z(2 * a.profile_points, 0) = -4.0;
+  p.timing = SafetyPenaltyTiming::kDriver;
+  CHECK(SafetyPenalty<double>(z, {&g}, n, p, nullptr) == Approx(0.4 * violation * violation).epsilon(1e-6));
+  CHECK(SafetyPenalty<double>(z, {&g}, n, p.AsPlanned(), nullptr) == Approx(0.0).margin(1e-12));
+  // ... and the longitudinal plan is the network's: keeping 10 m back makes it safe.
+  for (int k = 0; k < a.profile_points; ++k) z(a.profile_points + k, 0) = -10.0;
+  CHECK(SafetyPenalty<double>(z, {&g}, n, p, nullptr) == Approx(0.0).margin(1e-12));
 }
 
 TEST_CASE("lstm planner: exact gradients of the whole loss against central differences", "[lstm_planner]") {
+  const SafetyPenaltyTiming timing = GENERATE(SafetyPenaltyTiming::kDriver, SafetyPenaltyTiming::kPlanned);
+  INFO("timing " << ToString(timing));
   LstmPlannerArchitecture a;
   a.window_steps = 3;
   a.profile_points = 4;
@@ -113,6 +131,7 @@ TEST_CASE("lstm planner: exact gradients of the whole loss against central diffe
   const LstmPlannerNormalisation norm = ComputePlannerNormalisation(ptr, a);
   LaneChangeSafetyPenalty p;
   p.weight = 0.5;
+  p.timing = timing;
   // Wider than the defaults so that the second derivatives stay moderate for the central
   // differences' O(h^2) error; the code path is the same.
   p.smoothing_m = 1.0;
@@ -159,8 +178,15 @@ TEST_CASE("lstm planner: exact gradients of the whole loss against central diffe
   }
   CHECK(largest > 0.01);
   CHECK(worst_z < test::kCentralDifferenceTolerance);
-  // The duration's gradient is not zero (the leader's extrapolation depends on it).
-  CHECK(dz.row(2 * a.profile_points).cwiseAbs().maxCoeff() > 1e-3);
+  if (timing == SafetyPenaltyTiming::kPlanned) {
+    // The duration's gradient is not zero (the leader's extrapolation depends on it).
+    CHECK(dz.row(2 * a.profile_points).cwiseAbs().maxCoeff() > 1e-3);
+  } else {
+    // The driver's timing: only the longitudinal residuals carry a gradient.
+    CHECK(dz.topRows(a.profile_points).cwiseAbs().maxCoeff() == 0.0);
+    CHECK(dz.row(2 * a.profile_points).cwiseAbs().maxCoeff() == 0.0);
+    CHECK(dz.middleRows(a.profile_points, a.profile_points).cwiseAbs().maxCoeff() > 1e-3);
+  }
 }
 
 namespace {
@@ -174,9 +200,9 @@ struct TinySet {
     a.hidden = 8;
     std::mt19937_64 rng(21);
     for (int i = 0; i < 24; ++i)
-      train.push_back(MakeExample(rng, a, {Neighbour(LaneChangeNeighbour::Lane::kSource, true, 9.0 + i % 5, 12.0)}));
+      train.push_back(MakeExample(rng, a, {Neighbour(LaneChangeNeighbour::Lane::kSource, true, 9.0 + i % 5, 15.0)}));
     for (int i = 0; i < 6; ++i)
-      val.push_back(MakeExample(rng, a, {Neighbour(LaneChangeNeighbour::Lane::kSource, true, 10.0, 12.0)}));
+      val.push_back(MakeExample(rng, a, {Neighbour(LaneChangeNeighbour::Lane::kSource, true, 10.0, 15.0)}));
   }
   LstmPlannerTrainOptions Options(std::uint64_t seed, double weight) const {
     LstmPlannerTrainOptions o;
@@ -215,18 +241,20 @@ TEST_CASE("lstm planner: training is deterministic for a seed and lowers the los
 }
 
 TEST_CASE("lstm planner: the safety weight lowers the learned plans' violation", "[lstm_planner]") {
-  // Every training change has a leader too close (9-13 m at 12 m/s against 14-20 m/s): the
-  // penalised planner should learn plans that violate the Gipps distance less than the drivers'.
+  // Every training change has a leader too close (9-13 m at 15 m/s, the ego at 12-18 m/s): the
+  // penalised planner should learn plans that violate the Gipps distance less than the drivers',
+  // measured on the plans as planned (with the default driver's timing it can only keep back).
   const TinySet s;
   const auto tr = Pointers(s.train), va = Pointers(s.val);
-  LstmPlannerTrainOptions o0 = s.Options(3, 0.0), o1 = s.Options(3, 0.2);
+  LstmPlannerTrainOptions o0 = s.Options(3, 0.0), o1 = s.Options(3, 1.0);
   o0.max_epochs = o1.max_epochs = 40;
   const LstmLaneChangePlannerModel plain = TrainLstmLaneChangePlanner(tr, va, o0);
   const LstmLaneChangePlannerModel safe = TrainLstmLaneChangePlanner(tr, va, o1);
-  LstmLaneChangePlannerModel probe = plain;  // the penalty of each model's plans, measured alike
-  probe.safety.weight = 0.2;
+  LstmLaneChangePlannerModel probe = plain;  // the penalty of each model's plans as planned, measured alike
+  probe.safety = o1.safety.AsPlanned();
   const double v_plain = EvaluatePlannerLoss(probe, tr).safety;
   probe = safe;
+  probe.safety = o1.safety.AsPlanned();
   const double v_safe = EvaluatePlannerLoss(probe, tr).safety;
   CHECK(v_safe < 0.8 * v_plain);
 }
@@ -243,6 +271,7 @@ TEST_CASE("lstm planner: the model file round trip and its checks", "[lstm_plann
   LstmLaneChangePlannerModel r = LoadLstmLaneChangePlanner(path);
   CHECK(r.name == "tiny");
   CHECK(Weights(r) == Weights(m));
+  CHECK(r.safety.timing == SafetyPenaltyTiming::kDriver);
   const LearnedLaneChangePlan p1 = PlanWithLstm(m, s.val[0]), p2 = PlanWithLstm(r, s.val[0]);
   CHECK(p1.duration_s == p2.duration_s);
   CHECK(p1.lateral_fraction == p2.lateral_fraction);
@@ -261,6 +290,10 @@ TEST_CASE("lstm planner: the model file round trip and its checks", "[lstm_plann
   CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("architecture.hidden must be an integer"));
   WriteModelFileContent(path, content.substr(0, h) + "\"hidden\":100000" + content.substr(comma));
   CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("hidden") && Catch::Contains("[1, 4096]"));
+  const std::size_t tm = content.find("\"timing\":\"driver\"");
+  REQUIRE(tm != std::string::npos);
+  WriteModelFileContent(path, content.substr(0, tm) + "\"timing\":\"later\"" + content.substr(tm + 17));
+  CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("safety.timing") && Catch::Contains("'later'"));
   SaveLstmLaneChangePlanner(m, path);
   // A changed byte of the content: checksum mismatch.
   std::string text;

@@ -39,14 +39,20 @@
 //          occupancy_width: ~1 while the ego's body is in the source lane (f < 1/2 + w_e/(2W))
 //          for a source-lane neighbour, ~1 once it has entered the target lane
 //          (f > 1/2 - w_e/(2W)) for a target-lane one.
-// The penalty depends on all three outputs: leaving the source lane sooner (f), keeping back
-// (r) or a shorter change (D) lower the exposure to a leader that is too close. The weight
-// lambda = 0.05 (LaneChangeSafetyPenalty::weight): the drivers' own plans, which are the
-// imitation targets, violate the Gipps distance of the default parameters in most NGSIM
-// changes (congested US-101), so a weight that made the penalty dominate would give up the
-// imitation; 0.05 makes the drivers' own plans cost a fraction of the imitation loss at the
-// start of training, so the penalty shifts the plans where they are unsafe without replacing
-// the drivers' shape (docs/lane-change-planner.md has the figures). Exact gradients of the
+// The lateral timing of the penalty (LaneChangeSafetyPenalty::timing): by default the
+// driver's, f_k and D of the example, so the penalty acts on the longitudinal residual r alone:
+// the plan is made safe by keeping back from a leader that is too close, or closing up ahead of
+// a follower, while when and how fast it moves over is learned from the drivers alone. That is
+// how the Gipps rule resolves a short gap too: with a longitudinal distance.
+// With the plan's own timing (kPlanned) the penalty also acts on f and D, and the cheapest way
+// to lower it on the congested NGSIM changes is to leave the source lane sooner and change in
+// less time: the plans became much shorter than the drivers', with a higher lateral
+// acceleration and a larger lateral error against them (docs/lane-change-planner.md). The weight lambda = 1 (LaneChangeSafetyPenalty::weight): the
+// drivers' own plans, the imitation targets, violate the Gipps distance of the default
+// parameters in many NGSIM changes (congested US-101), so the penalty must be able to move r
+// away from the driver's where they do, yet it stays a fraction of the imitation loss where
+// they do not (most changes: the median penalty of the drivers is far below its mean); the
+// figures for 0.05-1 are in the docs. Exact gradients of the
 // whole loss (tests/planning/test_lstm_planner.cpp checks them against central differences).
 #include <cmath>
 #include <functional>
@@ -70,12 +76,29 @@ struct LstmPlannerArchitecture {
   void Validate(const std::string& prefix = "architecture") const;
 };
 
+/// Which lateral timing the safety term of the loss is evaluated with (the header says why).
+enum class SafetyPenaltyTiming {
+  kDriver,   ///< the driver's lateral progress and duration: the penalty acts on r alone
+  kPlanned,  ///< the plan's own f and D: the penalty acts on all three outputs
+};
+const char* ToString(SafetyPenaltyTiming t);
+/// "driver" or "planned"; throws InvalidParameter naming `field` otherwise.
+SafetyPenaltyTiming ParseSafetyPenaltyTiming(const std::string& s, const std::string& field = "safety.timing");
+
 struct LaneChangeSafetyPenalty {
-  double weight = 0.05;            ///< lambda (the header says why)
+  double weight = 1.0;             ///< lambda (the header says why)
   double smoothing_m = 0.5;        ///< 1 / beta of the smooth hinge
   double occupancy_width = 0.05;   ///< logistic width of the lane occupancy, in lane widths
   GippsParameters gipps;           ///< the project's defaults (safety/gipps.hpp)
+  SafetyPenaltyTiming timing = SafetyPenaltyTiming::kDriver;  ///< of the loss (the header says why)
   void Validate(const std::string& prefix = "safety") const;
+  /// The same penalty on a plan as it is planned (its own f and D): how the analysis and the
+  /// tests measure a plan's violation, whatever timing the loss was trained with.
+  LaneChangeSafetyPenalty AsPlanned() const {
+    LaneChangeSafetyPenalty p = *this;
+    p.timing = SafetyPenaltyTiming::kPlanned;
+    return p;
+  }
 };
 
 /// Input standardisation per feature and output standardisation per output.
@@ -139,13 +162,15 @@ double SafetyPenalty(const nn::Matrix<T>& z, const std::vector<const LaneChangeE
     const LaneChangeExample& e = *examples[static_cast<std::size_t>(j)];
     if (e.neighbours.empty()) continue;
     const T v0 = T(e.start_speed_mps), W = T(e.lane_width_m), half_w = T(0.5 * e.ego_width_m), Le = T(e.ego_length_m);
+    // With the driver's timing, f and D are the example's (constants of the loss, no gradient).
+    const bool planned = p.timing == SafetyPenaltyTiming::kPlanned;
     const T sD = T(norm.output_std[2 * K]);
-    const T D = T(norm.output_mean[2 * K]) + sD * z(2 * K, j);
+    const T D = planned ? T(norm.output_mean[2 * K]) + sD * z(2 * K, j) : T(e.duration_s);
     T dD = T(0), sum = T(0);
     for (int k = 0; k < K; ++k) {
       const T u = T(k + 1) / T(K), t = D * u;
       const T sf = T(norm.output_std[k]), sr = T(norm.output_std[K + k]);
-      const T f = T(norm.output_mean[k]) + sf * z(k, j);
+      const T f = planned ? T(norm.output_mean[k]) + sf * z(k, j) : T(e.lateral_fraction[static_cast<std::size_t>(k)]);
       const T r = T(norm.output_mean[K + k]) + sr * z(K + k, j);
       const T xe = v0 * t + r;  // ego front from its start
       T df = T(0), dr = T(0);
@@ -182,11 +207,11 @@ double SafetyPenalty(const nn::Matrix<T>& z, const std::vector<const LaneChangeE
         dD += -dterm_dviol * (ds_dxe * v0 + ds_dt) * u;  // dt/dD = u, dx_e/dt = v0
       }
       if (dz) {
-        (*dz)(k, j) = df * sf / T(K * B);
+        if (planned) (*dz)(k, j) = df * sf / T(K * B);
         (*dz)(K + k, j) = dr * sr / T(K * B);
       }
     }
-    if (dz) (*dz)(2 * K, j) = dD * sD / T(K * B);
+    if (dz && planned) (*dz)(2 * K, j) = dD * sD / T(K * B);
     total += static_cast<double>(sum) / K;
   }
   return total / static_cast<double>(B);
