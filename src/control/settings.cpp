@@ -224,13 +224,26 @@ CubicLaneChangeReference::CubicLaneChangeReference(double t0_s, double y0_m, dou
   detail::RequirePositive(speed_mps, "reference.speed_mps");
 }
 
-MpcTarget CubicLaneChangeReference::Sample(double t_s) const {
-  const ReferencePoint p = path_.Sample(t_s);
+namespace {
+
+MpcTarget PathTarget(const LaneChangeManoeuvre& m, double t_s, double speed_mps) {
+  const ReferencePoint p = m.Sample(t_s);
   MpcTarget r;
   r.y_m = p.y_m;
   r.heading_rad = p.heading_rad;
-  r.speed_mps = speed_mps_;
+  r.speed_mps = speed_mps;
   return r;
 }
+
+}  // namespace
+
+MpcTarget CubicLaneChangeReference::Sample(double t_s) const { return PathTarget(path_, t_s, speed_mps_); }
+
+ManoeuvreReference::ManoeuvreReference(const LaneChangeManoeuvre& manoeuvre, double speed_mps)
+    : manoeuvre_(manoeuvre), speed_mps_(speed_mps) {
+  detail::RequireNonNegative(speed_mps, "reference.speed_mps");
+}
+
+MpcTarget ManoeuvreReference::Sample(double t_s) const { return PathTarget(manoeuvre_, t_s, speed_mps_); }
 
 }  // namespace safelane

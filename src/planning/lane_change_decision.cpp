@@ -5,8 +5,11 @@
 #include <cmath>
 
 #include "safelane/core/error.hpp"
+#include "safelane/prediction/model.hpp"
 
 namespace safelane {
+
+const char* ToString(LaneChangePlannerKind k) { return k == LaneChangePlannerKind::kLstm ? "lstm" : "cubic"; }
 
 void LaneChangeDecisionOptions::Validate(const std::string& prefix) const {
   detail::RequirePositive(replan_period_s, prefix + ".replan_period_s");
@@ -15,6 +18,8 @@ void LaneChangeDecisionOptions::Validate(const std::string& prefix) const {
   detail::RequireInRange(lane_overhang_m, 0.0, 2.0, prefix + ".lane_overhang_m");
   detail::RequirePositive(follow_gap_closing_time_s, prefix + ".follow_gap_closing_time_s");
   detail::RequireInRange(follow_time_margin_s, 0.0, 5.0, prefix + ".follow_time_margin_s");
+  if (lane_change_planner == LaneChangePlannerKind::kLstm && lc_planner_model.empty())
+    throw InvalidParameter(prefix + ".lc_planner_model", "must name a model file when lane_change_planner is lstm");
 }
 
 double FollowingSpeed(double t_s, const VehicleState& ego, const VehicleGeometry& ego_geometry, double desired_speed_mps,
@@ -38,10 +43,16 @@ LaneChangeDecision::LaneChangeDecision(const LaneChangeDecisionOptions& options,
     : options_(options), planner_(planner, DefaultSafeDistanceModel(), road), road_(road),
       max_lateral_accel_mps2_(max_lateral_accel_mps2) {
   options_.Validate();
+  if (options_.lane_change_planner == LaneChangePlannerKind::kLstm) {
+    learned_file_ = FindModelFile(options_.lc_planner_model);
+    learned_ = std::make_shared<const LstmLaneChangePlannerModel>(LoadLstmLaneChangePlanner(learned_file_));
+  }
 }
 
 void LaneChangeDecision::Reset() {
   manoeuvre_.reset();
+  past_.clear();
+  learned_outcomes_ = {};
   committed_ = false;
   plan_shortfall_m_ = 0.0;
   lane_ = 0;
@@ -109,10 +120,17 @@ void LaneChangeDecision::KeepOrStartChange(const DecisionInput& in, const std::v
   request.source_lane = lane_;
   request.target_lane = next_lane;
   const auto t_start = std::chrono::steady_clock::now();
-  const LaneChangePlan plan = planner_.Plan(request, predicted);
+  std::shared_ptr<const LaneChangeManoeuvre> start;
+  if (learned_) {
+    start = PlanLearned(in, request, predicted, r);
+  } else {
+    const LaneChangePlan plan = planner_.Plan(request, predicted);
+    if (plan.accepted() && plan.reference && plan.start_delay_s <= 0.5 * in.period_s)
+      start = std::make_shared<const LaneChangeReference>(*plan.reference);
+  }
   r.planner_ms += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  if (plan.accepted() && plan.reference && plan.start_delay_s <= 0.5 * in.period_s) {
-    manoeuvre_.emplace(*plan.reference);
+  if (start) {
+    manoeuvre_ = std::move(start);
     plan_shortfall_m_ = 0.0;
     source_lane_ = lane_;
     target_lane_ = next_lane;
@@ -125,8 +143,99 @@ void LaneChangeDecision::KeepOrStartChange(const DecisionInput& in, const std::v
   }
 }
 
+// The learned plan of a change that would start now, checked and corrected against the forecasts
+// (CorrectLearnedPlan, the cubic planner as its fallback); a change starts only with a plan that
+// starts now, as the cubic planner's (a delayed one is asked again at the next replanning).
+std::shared_ptr<const LaneChangeManoeuvre> LaneChangeDecision::PlanLearned(const DecisionInput& in,
+                                                                         const LaneChangeRequest& request,
+                                                                         const std::vector<VehicleTrack>& predicted,
+                                                                         DecisionRecord& r) {
+  const double target_y = road_.LaneCenterY(request.target_lane);
+  const LaneChangeExample situation = Situation(in.time_s, target_y);
+  LearnedLaneChangePlan plan = PlanWithLstm(*learned_, situation);
+  // The plan ends in the target lane's centre: the network's last lateral point is near, not
+  // exactly at, 1, and the MPC would otherwise be left a few centimetres off the centre that
+  // the kept lane's reference then asks for.
+  if (const double end = plan.lateral_fraction.back(); end > 0.5)
+    for (double& f : plan.lateral_fraction) f /= end;
+  const LearnedPlanCorrection c = CorrectLearnedPlan(plan, request, predicted, planner_);
+  ++learned_outcomes_[static_cast<std::size_t>(c.outcome)];
+  r.plan_outcome = ToString(c.outcome);
+  switch (c.outcome) {
+    case LearnedPlanOutcome::kLearned:
+      return std::make_shared<const LearnedLaneChangeReference>(plan, request.ego, target_y);
+    case LearnedPlanOutcome::kCubicFallback:
+      if (c.cubic && c.cubic->accepted() && c.cubic->reference && c.cubic->start_delay_s <= 0.5 * in.period_s)
+        return std::make_shared<const LaneChangeReference>(*c.cubic->reference);
+      return nullptr;
+    case LearnedPlanOutcome::kLearnedDelayed:
+    case LearnedPlanOutcome::kRejected:
+      return nullptr;
+  }
+  return nullptr;
+}
+
+// The ego's speed, acceleration, lateral position and speed and its own-lane leader at this
+// step (the features of LaneChangeExample that do not depend on the change's target).
+void LaneChangeDecision::RecordPast(const DecisionInput& in, const std::vector<VehicleTrack>& predicted) {
+  PastSample p{};
+  p.t_s = in.time_s;
+  const double c = std::cos(in.ego.heading_rad), s = std::sin(in.ego.heading_rad);
+  p.speed_mps = in.ego.vx_mps * c - in.ego.vy_mps * s;  // road-frame dx/dt, as the data's smoothed speed
+  p.vy_mps = in.ego.vx_mps * s + in.ego.vy_mps * c;
+  p.accel_mps2 = in.last_accel_mps2;
+  p.y_m = in.ego.y_m;
+  p.leader = false;
+  const int lane = road_.LaneAt(in.ego.y_m);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const VehicleTrack& o : predicted) {
+    const TrajectoryPoint q = o.trajectory.Sample(in.time_s);
+    const double dx = q.x_m - in.ego.x_m;
+    if (dx <= 0.0 || dx >= nearest || road_.LaneAt(q.y_m) != lane) continue;
+    nearest = dx;
+    p.leader = true;
+    // Front to front, as NGSIM's space headway the planner was trained on.
+    p.leader_gap_m = dx + 0.5 * (o.geometry.length_m - in.ego_geometry.length_m);
+    p.leader_relative_speed_mps = q.speed_mps - p.speed_mps;
+  }
+  past_.push_back(p);
+  const LstmPlannerArchitecture& a = learned_->architecture;
+  const double keep_s = (a.window_steps - 1) * LaneChangeExample{}.window_period_s + in.period_s;
+  while (past_.size() > 1 && past_.front().t_s < in.time_s - keep_s - 1e-9) past_.pop_front();
+}
+
+// The window of 0.2 s steps ending now; before the first step the ego is taken to have driven as
+// at it (as the observer backfills the histories at the start).
+LaneChangeExample LaneChangeDecision::Situation(double now_s, double target_y_m) const {
+  LaneChangeExample e;
+  const int steps = learned_->architecture.window_steps;
+  const PastSample& present = past_.back();
+  const double dir = target_y_m >= present.y_m ? 1.0 : -1.0;
+  e.lane_width_m = std::abs(target_y_m - present.y_m);
+  e.start_speed_mps = present.speed_mps;
+  e.window.resize(static_cast<std::size_t>(steps * kLaneChangeFeatureCount));
+  for (int k = 0; k < steps; ++k) {
+    const double t = now_s - (steps - 1 - k) * e.window_period_s;
+    // The recorded step nearest to t (control steps are 0.1 s apart, the window's 0.2 s).
+    const PastSample* q = &past_.front();
+    for (const PastSample& p : past_)
+      if (std::abs(p.t_s - t) < std::abs(q->t_s - t)) q = &p;
+    double* f = &e.window[static_cast<std::size_t>(k * kLaneChangeFeatureCount)];
+    f[kLcSpeed] = q->speed_mps;
+    f[kLcAccel] = q->accel_mps2;
+    f[kLcTargetOffset] = dir * (q->y_m - target_y_m);
+    f[kLcLateralSpeed] = dir * q->vy_mps;
+    f[kLcLeaderPresent] = q->leader ? 1.0 : 0.0;
+    f[kLcLeaderGap] = q->leader ? std::min(q->leader_gap_m, kLcMaxGap_m) : kLcMaxGap_m;
+    f[kLcLeaderRelativeSpeed] = q->leader ? q->leader_relative_speed_mps : 0.0;
+    f[kLcLaneWidth] = e.lane_width_m;
+  }
+  return e;
+}
+
 DecisionRecord LaneChangeDecision::Decide(const DecisionInput& in, const std::vector<VehicleTrack>& predicted) {
   DecisionRecord r;
+  if (learned_) RecordPast(in, predicted);
   if (lane_ == 0) lane_ = road_.NearestLane(in.ego.y_m);
   if (manoeuvre_) DriveChange(in, predicted, r);
   const int occupied = road_.NearestLane(in.ego.y_m);

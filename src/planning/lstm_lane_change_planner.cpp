@@ -1,6 +1,7 @@
 #include "safelane/planning/lstm_lane_change_planner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -98,11 +99,12 @@ namespace {
 
 // Monotone piecewise-cubic Hermite interpolation (Fritsch & Carlson, SIAM J. Numer. Anal. 17(2),
 // 1980) through (x_i, y_i), with zero slope at both ends (the change starts and ends without
-// lateral speed, as the cubic plan and the detected drivers' changes).
-double Pchip(const std::vector<double>& x, const std::vector<double>& y, double t) {
+// lateral speed, as the cubic plan and the detected drivers' changes): the value and its first
+// three derivatives in t (constant outside the points: the derivatives are 0 there).
+std::array<double, 4> Pchip(const std::vector<double>& x, const std::vector<double>& y, double t) {
   const std::size_t n = x.size();
-  if (t <= x.front()) return y.front();
-  if (t >= x.back()) return y.back();
+  if (t <= x.front()) return {y.front(), 0.0, 0.0, 0.0};
+  if (t >= x.back()) return {y.back(), 0.0, 0.0, 0.0};
   const std::size_t i = static_cast<std::size_t>(std::upper_bound(x.begin(), x.end(), t) - x.begin()) - 1;
   const auto delta = [&](std::size_t k) { return (y[k + 1] - y[k]) / (x[k + 1] - x[k]); };
   const auto slope = [&](std::size_t k) {
@@ -114,12 +116,18 @@ double Pchip(const std::vector<double>& x, const std::vector<double>& y, double 
     return (w1 + w2) / (w1 / d0 + w2 / d1);
   };
   const double h = x[i + 1] - x[i], s = (t - x[i]) / h;
-  const double h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s), h10 = s * (1.0 - s) * (1.0 - s);
-  const double h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
-  return h00 * y[i] + h10 * h * slope(i) + h01 * y[i + 1] + h11 * h * slope(i + 1);
+  const double y0 = y[i], y1 = y[i + 1], m0 = h * slope(i), m1 = h * slope(i + 1);
+  // The Hermite basis h00, h10, h01, h11 in s and its derivatives in s (d/dt = d/ds / h).
+  const double v = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s) * y0 + s * (1.0 - s) * (1.0 - s) * m0 +
+                   s * s * (3.0 - 2.0 * s) * y1 + s * s * (s - 1.0) * m1;
+  const double d1 = (6.0 * s * s - 6.0 * s) * y0 + (3.0 * s * s - 4.0 * s + 1.0) * m0 + (6.0 * s - 6.0 * s * s) * y1 +
+                    (3.0 * s * s - 2.0 * s) * m1;
+  const double d2 = (12.0 * s - 6.0) * y0 + (6.0 * s - 4.0) * m0 + (6.0 - 12.0 * s) * y1 + (6.0 * s - 2.0) * m1;
+  const double d3 = 12.0 * y0 + 6.0 * m0 - 12.0 * y1 + 6.0 * m1;
+  return {v, d1 / h, d2 / (h * h), d3 / (h * h * h)};
 }
 
-double Interpolate(const LearnedLaneChangePlan& p, const std::vector<double>& values, double t_s) {
+std::array<double, 4> Interpolate(const LearnedLaneChangePlan& p, const std::vector<double>& values, double t_s) {
   const std::size_t K = values.size();
   std::vector<double> x(K + 1), y(K + 1);
   x[0] = 0.0;
@@ -133,8 +141,14 @@ double Interpolate(const LearnedLaneChangePlan& p, const std::vector<double>& va
 
 }  // namespace
 
-double LearnedLaneChangePlan::LateralFraction(double t_s) const { return Interpolate(*this, lateral_fraction, t_s); }
+double LearnedLaneChangePlan::LateralFraction(double t_s) const { return Interpolate(*this, lateral_fraction, t_s)[0]; }
 double LearnedLaneChangePlan::LongitudinalResidual(double t_s) const {
+  return Interpolate(*this, longitudinal_residual_m, t_s)[0];
+}
+std::array<double, 4> LearnedLaneChangePlan::LateralFractionDerivatives(double t_s) const {
+  return Interpolate(*this, lateral_fraction, t_s);
+}
+std::array<double, 4> LearnedLaneChangePlan::LongitudinalResidualDerivatives(double t_s) const {
   return Interpolate(*this, longitudinal_residual_m, t_s);
 }
 

@@ -185,8 +185,8 @@ DecisionInput MpcController::DecisionInputOf(const EgoObservation& obs) {
 MpcSolution MpcController::SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log,
                                               const std::vector<VehicleTrack>& obstacles) {
   const Eigen::VectorXd x0 = mpc_->StateVector(obs.ego);
-  if (const LaneChangeReference* change = decision_->manoeuvre()) {
-    const CubicLaneChangeReference ref(*change, log.reference_speed_mps);
+  if (const LaneChangeManoeuvre* change = decision_->manoeuvre()) {
+    const ManoeuvreReference ref(*change, log.reference_speed_mps);
     return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles);
   }
   const ConstantLaneReference ref(obs.scene->highway.LaneCenterY(decision_->lane()), log.reference_speed_mps);

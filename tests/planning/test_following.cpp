@@ -105,3 +105,44 @@ TEST_CASE("a lane-keeping ego leaves the vehicles behind it in its lane to their
     }
   }
 }
+
+TEST_CASE("the decision layer's planner switch: the learned planner's plan or the cubic's", "[unit][planning]") {
+  const Highway road;  // 3 lanes of 3.75 m; lane 2's centre at y = 0
+  DecisionInput in;
+  in.ego.x_m = 100.0;
+  in.ego.vx_mps = 25.0;
+  in.ego_geometry.length_m = 4.508;
+  in.ego_geometry.width_m = 1.61;
+  in.target_lane = 3;
+  in.desired_speed_mps = 25.0;
+  for (const LaneChangePlannerKind kind : {LaneChangePlannerKind::kCubic, LaneChangePlannerKind::kLstm}) {
+    INFO(ToString(kind));
+    LaneChangeDecisionOptions o;
+    o.lane_change_planner = kind;
+    LaneChangeDecision decision(o, LaneChangePlannerParameters{}, road, 4.0);
+    // A free road: the change starts at once.
+    const DecisionRecord r = decision.Decide(in, {});
+    REQUIRE(r.decision == "changing");
+    REQUIRE(decision.manoeuvre() != nullptr);
+    const bool learned = dynamic_cast<const LearnedLaneChangeReference*>(decision.manoeuvre()) != nullptr;
+    CHECK(learned == (kind == LaneChangePlannerKind::kLstm));
+    CHECK(r.plan_outcome == (kind == LaneChangePlannerKind::kLstm ? "learned" : ""));
+    CHECK(decision.learned_plan_outcomes()[0] == (kind == LaneChangePlannerKind::kLstm ? 1 : 0));
+    // Either plan ends in the target lane's centre.
+    CHECK(decision.manoeuvre()->Sample(decision.manoeuvre()->lane_change_end_time_s() + 1.0).y_m ==
+          Approx(road.LaneCenterY(3)).margin(1e-9));
+    CHECK(decision.lc_planner_model_file().empty() == (kind == LaneChangePlannerKind::kCubic));
+  }
+  // A target-lane car 15 m ahead at 20 m/s: the learned plan fails the check, no delay helps
+  // within the window and the cubic rejects the gap too: no change now.
+  LaneChangeDecisionOptions o;
+  o.lane_change_planner = LaneChangePlannerKind::kLstm;
+  LaneChangeDecision decision(o, LaneChangePlannerParameters{}, road, 4.0);
+  const DecisionRecord r = decision.Decide(in, {Vehicle(7, 115.0, road.LaneCenterY(3), 20.0)});
+  CHECK(r.decision == "waiting-for-gap");
+  CHECK(decision.manoeuvre() == nullptr);
+  CHECK(r.plan_outcome != "learned");
+  // A model that does not exist is named.
+  o.lc_planner_model = "no-such-planner";
+  CHECK_THROWS_WITH(LaneChangeDecision(o, LaneChangePlannerParameters{}, road, 4.0), Catch::Contains("no-such-planner"));
+}

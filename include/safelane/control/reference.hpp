@@ -69,4 +69,18 @@ class CubicLaneChangeReference : public MpcReference {
   double speed_mps_;
 };
 
+/// Any lane change the decision layer drives (planning/lane_change_path.hpp: the cubic
+/// planner's or the learned planner's LaneChangeManoeuvre) as what the MPC tracks: its lateral
+/// offset and heading, and a speed target (the decision layer's, not the plan's longitudinal
+/// profile, as for the cubic). Refers to the manoeuvre, which must outlive it.
+class ManoeuvreReference : public MpcReference {
+ public:
+  ManoeuvreReference(const LaneChangeManoeuvre& manoeuvre, double speed_mps);
+  MpcTarget Sample(double t_s) const override;
+
+ private:
+  const LaneChangeManoeuvre& manoeuvre_;
+  double speed_mps_;
+};
+
 }  // namespace safelane

@@ -4,7 +4,10 @@
 // past its point of no return (commit), which lanes the MPC may use (the corridor), and the
 // speed it is asked to drive behind the vehicles ahead (car following). The same rules for every
 // predictor: the MPC variants differ only in the forecasts they are given.
+#include <array>
+#include <deque>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -15,8 +18,17 @@
 #include "safelane/core/highway.hpp"
 #include "safelane/core/state.hpp"
 #include "safelane/planning/lane_change_planner.hpp"
+#include "safelane/planning/learned_plan_correction.hpp"
+#include "safelane/planning/lstm_lane_change_planner.hpp"
 
 namespace safelane {
+
+/// Which planner plans the lane changes the decision layer starts.
+enum class LaneChangePlannerKind {
+  kCubic,  ///< the NLopt-tuned cubic (planning/lane_change_planner.hpp)
+  kLstm,   ///< the learned planner (planning/lstm_lane_change_planner.hpp) with the rule-based correction
+};
+const char* ToString(LaneChangePlannerKind k);
 
 struct LaneChangeDecisionOptions {
   double replan_period_s = 0.5;     ///< how often the decision layer asks the planner (project choice)
@@ -74,6 +86,14 @@ struct LaneChangeDecisionOptions {
   /// stays in the NLP (the cut-in must leave it its Gipps distance), and every vehicle stays in
   /// the risk measures. false: every vehicle in range (the toolkit before 2026-12-21).
   bool ignore_followers_in_lane = true;
+  /// The planner of the changes (docs/lane-change-planner.md, "In the closed loop"). With kLstm
+  /// the learned plan from the ego's last 1.8 s is checked and corrected against the forecasts
+  /// (CorrectLearnedPlan: delayed, or replaced by the cubic planner's plan when no delay makes it
+  /// safe); a change starts when the plan used starts now, as the cubic's. The abort, commit and
+  /// completion rules are the same for both.
+  LaneChangePlannerKind lane_change_planner = LaneChangePlannerKind::kCubic;
+  /// The learned planner's model file, a shipped name (models/) or a path (with kLstm).
+  std::string lc_planner_model = "lc-planner-ngsim";
   void Validate(const std::string& prefix = "decision") const;
 
   /// Every field by name, once (safelane/core/fields.hpp). MpcControllerOptions lists them in
@@ -90,6 +110,9 @@ struct LaneChangeDecisionOptions {
     v("follow_gap_closing_time_s", s.follow_gap_closing_time_s);
     v("follow_time_margin_s", s.follow_time_margin_s);
     v("ignore_followers_in_lane", s.ignore_followers_in_lane);
+    v.Enum("lane_change_planner", s.lane_change_planner,
+           FieldEnumNames<LaneChangePlannerKind>{{"cubic", LaneChangePlannerKind::kCubic}, {"lstm", LaneChangePlannerKind::kLstm}});
+    v("lc_planner_model", s.lc_planner_model);
   }
 };
 
@@ -125,6 +148,10 @@ struct DecisionRecord {
   std::string rule;
   int reference_lane = 0;  ///< lane whose centre the reference ends in
   double planner_ms = 0.0; ///< 0 when the planner was not called
+  /// The learned planner's plan at this step (kLstm, when it was called): the outcome of its
+  /// correction, "learned", "learned-delayed", "cubic-fallback" or "rejected" (ToString of
+  /// LearnedPlanOutcome); empty otherwise.
+  std::string plan_outcome;
 };
 
 /// The lateral bounds on the ego's centre the decision layer gives the MPC for a step.
@@ -160,10 +187,14 @@ class LaneChangeDecision {
   void NotePlanEnd(double t_s, double y_m);
 
   /// The lane change being driven, null when keeping a lane.
-  const LaneChangeReference* manoeuvre() const { return manoeuvre_ ? &*manoeuvre_ : nullptr; }
+  const LaneChangeManoeuvre* manoeuvre() const { return manoeuvre_.get(); }
   int lane() const { return lane_; }
   int changes_started() const { return changes_started_; }
   int aborts() const { return aborts_; }
+  /// How the learned planner's plans were used (kLstm), by LearnedPlanOutcome, this episode.
+  const std::array<int, 4>& learned_plan_outcomes() const { return learned_outcomes_; }
+  /// The learned planner's model file (kLstm), else "".
+  const std::string& lc_planner_model_file() const { return learned_file_; }
   const LaneChangeDecisionOptions& options() const { return options_; }
   const SafeDistanceModel& safe_distance_model() const { return planner_.safe_distance_model(); }
   /// How far the plant may stray beyond a planned Y bound before its body counts as in the next
@@ -184,12 +215,27 @@ class LaneChangeDecision {
   bool InLaneCorridor(const DecisionInput& in, int lane) const;
   void DriveChange(const DecisionInput& in, const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
   void KeepOrStartChange(const DecisionInput& in, const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
+  /// The learned planner's plan for `request`, corrected (kLstm); the manoeuvre to start now, or null.
+  std::shared_ptr<const LaneChangeManoeuvre> PlanLearned(const DecisionInput& in, const LaneChangeRequest& request,
+                                                         const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
+  /// One sample of the ego's recent past for the learned planner's situation window.
+  struct PastSample {
+    double t_s, speed_mps, accel_mps2, y_m, vy_mps, leader_gap_m, leader_relative_speed_mps;
+    bool leader;
+  };
+  void RecordPast(const DecisionInput& in, const std::vector<VehicleTrack>& predicted);
+  /// The situation window (LaneChangeExample::window) of a change from now to `target_y_m`.
+  LaneChangeExample Situation(double now_s, double target_y_m) const;
 
   LaneChangeDecisionOptions options_;
   LaneChangePlanner planner_;
   Highway road_;
   double max_lateral_accel_mps2_;
-  std::optional<LaneChangeReference> manoeuvre_;  ///< the accepted lane change being driven
+  std::shared_ptr<const LaneChangeManoeuvre> manoeuvre_;  ///< the accepted lane change being driven
+  std::shared_ptr<const LstmLaneChangePlannerModel> learned_;  ///< kLstm
+  std::string learned_file_;
+  std::deque<PastSample> past_;  ///< the last window of the ego (kLstm), oldest first
+  std::array<int, 4> learned_outcomes_{};
   /// How far short of the path's end, toward the source lane, the last solve of the change
   /// planned to end [m]; more than half a lane: the MPC turned back and the change is aborted.
   double plan_shortfall_m_ = 0.0;

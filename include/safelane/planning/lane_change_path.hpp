@@ -77,16 +77,27 @@ struct ReferencePoint {
   double lateral_jerk_mps3 = 0.0;    ///< y_ttt
 };
 
+/// A lane change as the decision layer and the MPC drive it: the reference along it and when its
+/// lateral motion ends. The cubic planner's (LaneChangeReference, below) and the learned
+/// planner's (LearnedLaneChangeReference, planning/learned_plan_correction.hpp).
+class LaneChangeManoeuvre {
+ public:
+  virtual ~LaneChangeManoeuvre() = default;
+  virtual ReferencePoint Sample(double t_s) const = 0;
+  /// When the lateral motion ends (infinity if the vehicle stops before).
+  virtual double lane_change_end_time_s() const = 0;
+};
+
 /// Longitudinal motion x(t) = x0 + v0 (t - t0) + a (t - t0)^2 / 2 (standing still once the speed
 /// reaches 0 when a < 0); before `lane_change_start_time_s` the straight line from (x0, y0) along
 /// `start_heading_rad`, then the cubic from where that line is at the start time. Sample() is a
 /// handful of flops and allocates nothing: cheap enough for an MPC at any rate.
-class LaneChangeReference {
+class LaneChangeReference : public LaneChangeManoeuvre {
  public:
   LaneChangeReference(double t0_s, double x0_m, double y0_m, double speed0_mps, double accel_mps2,
                       double lane_change_start_time_s, const CubicLaneChangePath& path);
 
-  ReferencePoint Sample(double t_s) const;
+  ReferencePoint Sample(double t_s) const override;
   std::vector<ReferencePoint> Sample(const std::vector<double>& times_s) const;
   /// The reference as a Trajectory (speed along the path), for the risk and collision checks.
   Trajectory ToTrajectory(const std::vector<double>& times_s) const;
@@ -94,7 +105,7 @@ class LaneChangeReference {
   double start_time_s() const noexcept { return t0_; }
   double lane_change_start_time_s() const noexcept { return ts_; }
   /// When x reaches the end of the cubic (infinity if the vehicle stops before).
-  double lane_change_end_time_s() const noexcept { return te_; }
+  double lane_change_end_time_s() const noexcept override { return te_; }
   const CubicLaneChangePath& path() const noexcept { return path_; }
   double path_start_x_m() const noexcept { return xs_; }
   double path_start_y_m() const noexcept { return ys_; }

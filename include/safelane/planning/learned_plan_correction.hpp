@@ -13,7 +13,10 @@
 // predicted vehicle whose body overlaps the ego's laterally (|dy| < (w_e + w_o)/2, as the
 // decision layer's abort check) must be at least safe_distance_fraction times the model's
 // centre-to-centre safe distance away along x, in its order (ahead: the ego follows at v_0;
-// behind: it follows the ego). The margin is the smallest centre distance minus that distance.
+// behind: it follows the ego), and, whatever the lateral overlap, with the cubic planner's roles
+// fixed at the request: the source lane's nearest leader as the ego's leader over the whole plan
+// (passing it is a violation), the target lane's vehicles from the start of the change. The
+// margin is the smallest centre distance minus that distance.
 #include <limits>
 #include <optional>
 #include <string>
@@ -25,6 +28,26 @@
 #include "safelane/planning/lstm_lane_change_planner.hpp"
 
 namespace safelane {
+
+/// A learned plan in the road frame, as the decision layer and the MPC drive it (the mapping of
+/// the header's check): from the request's state (t_0, x_0, y_0, v_0), x(t) = x_0 + v_0 (t - t_0)
+/// + r(tau), y(t) = y_0 + (y_target - y_0) f(tau), tau = t - t_0 - t_d, straight at v_0 before
+/// tau = 0 and in the target lane's centre after the plan's end. Heading, speed, curvature and
+/// the lateral acceleration and jerk from the plan's exact derivatives (the monotone cubic's).
+class LearnedLaneChangeReference : public LaneChangeManoeuvre {
+ public:
+  /// Throws InvalidParameter for an empty plan, a non-positive duration or a non-finite state.
+  LearnedLaneChangeReference(const LearnedLaneChangePlan& plan, const TrajectoryPoint& start, double target_y_m,
+                             double start_delay_s = 0.0);
+  ReferencePoint Sample(double t_s) const override;
+  double lane_change_end_time_s() const override { return start_.t_s + start_delay_s_ + plan_.duration_s; }
+  const LearnedLaneChangePlan& plan() const { return plan_; }
+
+ private:
+  LearnedLaneChangePlan plan_;
+  TrajectoryPoint start_;
+  double target_y_m_, start_delay_s_;
+};
 
 struct LearnedPlanCorrectionOptions {
   double check_step_s = 0.1;             ///< spacing of the check along the plan

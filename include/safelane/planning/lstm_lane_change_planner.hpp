@@ -54,6 +54,7 @@
 // they do not (most changes: the median penalty of the drivers is far below its mean); the
 // figures for 0.05-1 are in the docs. Exact gradients of the
 // whole loss (tests/planning/test_lstm_planner.cpp checks them against central differences).
+#include <array>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -302,6 +303,9 @@ struct LearnedLaneChangePlan {
   std::vector<double> longitudinal_residual_m;   ///< K values
   double LateralFraction(double t_s) const;
   double LongitudinalResidual(double t_s) const;
+  /// The value and its first three time derivatives (units per s^k), 0 outside (0, D).
+  std::array<double, 4> LateralFractionDerivatives(double t_s) const;
+  std::array<double, 4> LongitudinalResidualDerivatives(double t_s) const;
 };
 
 /// Plans the change of a situation (its window; the profile fields are not read).
