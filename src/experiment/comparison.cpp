@@ -10,12 +10,14 @@
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
+#include "safelane/core/checksum.hpp"
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "safelane/core/statistics.hpp"
 #include "experiment/config_json.hpp"
 #include "experiment/variant_json.hpp"
 #include "safelane/core/version.hpp"
+#include "safelane/prediction/model.hpp"
 #include "safelane/safety/risk.hpp"
 #include "safelane/safety/safe_distance_model.hpp"
 #include "safelane/safety/surrogate.hpp"
@@ -391,6 +393,15 @@ nlohmann::json VariantSpecJson(const VariantSpec& v) {
           {"predictor", v.predictor},
           {"model_file", text(v.model_file)},
           {"model_sha256", text(v.model_sha256)}};
+}
+
+nlohmann::json LcPlannerModelJson(const ComparisonOptions& options) {
+  const LaneChangeDecisionOptions& d = options.controller.decision;
+  if (d.lane_change_planner != LaneChangePlannerKind::kLstm) return nullptr;
+  const std::string file = FindModelFile(d.lc_planner_model);
+  return {{"name", d.lc_planner_model},
+          {"file", std::filesystem::path(file).filename().string()},
+          {"sha256", FileSha256Hex(file)}};
 }
 
 nlohmann::json MetricsJson(const EpisodeMetrics& m) {

@@ -98,6 +98,7 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
     // Where a built-in network's file is differs between machines (a build tree, an install):
     // its name in the model search path (docs/prediction.md, "Lookup by name") and its SHA-256.
     if (v.kind == VariantKind::kNetwork) j["model_file"] = std::filesystem::path(v.model_file).filename().string();
+    j["lc_planner_model"] = LcPlannerModelJson(o.comparison);
     p.id.variant_specs.push_back(std::move(j));
   }
 
