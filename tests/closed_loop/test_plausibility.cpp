@@ -201,3 +201,23 @@ TEST_CASE("squeezed between a braking leader and a follower, the ego brakes with
   CHECK(squeezed_max_accel > 1.0);
   CHECK(squeezed_ignored == 0);
 }
+
+TEST_CASE("the learned lane-change planner drives the base lane change (LSTM-MPC)", "[integration][closed_loop]") {
+  // The decision layer's planner switch in the closed loop: the learned plan from the ego's
+  // past, corrected against the forecasts, is what the MPC tracks, and the change completes.
+  const Scenario s = BuiltinScenario("lane-change");
+  ComparisonOptions o;
+  o.controller.decision.lane_change_planner = LaneChangePlannerKind::kLstm;
+  const VariantRun run = RunVariant(s, "lstm", o);
+  CHECK_FALSE(run.metrics.collision);
+  CHECK(run.metrics.lane_change_completed);
+  CHECK(run.metrics.fallbacks == 0);
+  const auto started = std::find_if(run.log.begin(), run.log.end(), [](const MpcStepLog& l) { return l.decision_rule == "started"; });
+  REQUIRE(started != run.log.end());
+  CHECK(started->plan_outcome == "learned");
+  // Every call of the learned planner says what became of its plan; the cubic planner's never.
+  for (const MpcStepLog& l : run.log)
+    if (l.planner_ms > 0.0) CHECK_FALSE(l.plan_outcome.empty());
+  const VariantRun cubic = RunVariant(s, "lstm", ComparisonOptions{});
+  CHECK(std::all_of(cubic.log.begin(), cubic.log.end(), [](const MpcStepLog& l) { return l.plan_outcome.empty(); }));
+}

@@ -100,6 +100,9 @@ struct MpcStepLog {
   double rai_gap_predicted = 0.0;  ///< max over the horizon: planned ego vs predicted obstacles
   double rai_field_predicted = 0.0;
   double planner_ms = 0.0;         ///< 0 when the planner was not called
+  /// The learned planner's plan at this step, corrected (DecisionRecord::plan_outcome): "learned",
+  /// "learned-delayed", "cubic-fallback", "rejected"; empty with the cubic planner or no plan.
+  std::string plan_outcome;
   /// The forecasts of every vehicle in range (MPC grid); the MPC's keep-out constraints are
   /// built from those LaneChangeDecision::MpcObstacles keeps (followers_ignored left out).
   std::vector<VehicleTrack> predictions;
