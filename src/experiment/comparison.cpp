@@ -322,6 +322,22 @@ void SummariseSteps(const std::vector<StepRecord>& steps, double speed_sum, cons
   }
 }
 
+// How closely the MPC drove the lane change's reference (EpisodeMetrics::lane_change_tracking_*).
+void TrackingError(const std::vector<MpcStepLog>& log, EpisodeMetrics& m) {
+  double sum = 0.0, worst = 0.0;
+  int n = 0;
+  for (const MpcStepLog& l : log) {
+    if (!std::isfinite(l.reference_y_m)) continue;
+    const double e = l.ego.y_m - l.reference_y_m;
+    sum += e * e;
+    worst = std::max(worst, std::abs(e));
+    ++n;
+  }
+  if (n == 0) return;
+  m.lane_change_tracking_rms_m = std::sqrt(sum / n);
+  m.lane_change_tracking_max_m = worst;
+}
+
 }  // namespace
 
 // Phases: every step measured from the recording and the controller's log, then the episode's
@@ -349,6 +365,7 @@ MeasuredEpisode MeasureEpisode(const Scenario& scenario, const EpisodeResult& ep
     out.steps.push_back(std::move(s));
   }
   m.collision = episode.ego_collided;
+  TrackingError(recording.log, m);
   SummariseSteps(out.steps, speed_sum, final_errors, scenario.time_step_s, m);
   m.lane_change_aborts = lane_change_aborts;
   LaneChangeMetrics(scenario, Highway(scenario.road), options.lane_centre_tolerance_m, out.steps, lane_change_aborts, m);
@@ -422,6 +439,8 @@ nlohmann::json MetricsJson(const EpisodeMetrics& m) {
           {"lane_change_completed", m.lane_change_completed},
           {"lane_change_reversals", m.lane_change_reversals},
           {"lane_change_outcome", m.lane_change_outcome},
+          {"lane_change_tracking_rms_m", num(m.lane_change_tracking_rms_m)},
+          {"lane_change_tracking_max_m", num(m.lane_change_tracking_max_m)},
           {"min_thw_s", num(m.min_thw_s)},
           {"max_drac_mps2", num(m.max_drac_mps2)},
           {"time_lost_s", m.time_lost_s},

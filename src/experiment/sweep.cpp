@@ -140,7 +140,8 @@ const std::vector<std::string>& SweepAggregatedMetrics() {
       "prediction_ade_m", "prediction_fde_m", "solve_ms_median", "solve_ms_p99", "iterations_median", "fallbacks",
       "realtime_factor",  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
       "lane_change_reversals", "min_thw_s", "max_drac_mps2", "time_lost_s", "distance_m", "braking_onset_delay_s",
-      "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2",
+      "jerk_sign_changes_per_s", "accel_second_difference_rms_mps2", "lane_change_tracking_rms_m",
+      "lane_change_tracking_max_m",
       "solve_ms_max", "solve_ms_p999", "steps_over_half_period", "steps_over_period", "iterations_max"};  // timing, as solve_ms_*  // timing: machine-dependent like solve_ms_*, and left out of the --jobs comparisons
   return names;
 }

@@ -230,6 +230,7 @@ ControlInput MpcController::Step(const EgoObservation& obs) {
   log.reference_lane = d.reference_lane;
   log.planner_ms = d.planner_ms;
   log.plan_outcome = d.plan_outcome;
+  if (const LaneChangeManoeuvre* change = decision_->manoeuvre()) log.reference_y_m = change->Sample(obs.time_s).y_m;
   if (options_.decision.confine_to_lanes) {
     const LateralBounds b = decision_->Bounds(in, road_min_y_m_, road_max_y_m_);
     mpc_->SetLateralBounds(b.min_y_m, b.max_y_m);

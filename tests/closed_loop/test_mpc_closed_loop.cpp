@@ -238,7 +238,8 @@ TEST_CASE("episode metrics agree with the per-step series", "[integration][close
                           "rms_jerk_mps3", "solve_ms_median", "solve_ms_p99", "fallbacks", "solve_ms_p999",
                           "steps_over_half_period", "steps_over_period", "lane_change_outcome", "time_lost_s",
                           "min_thw_s", "max_drac_mps2", "jerk_sign_changes_per_s", "iterations_max",
-                          "iterations_max_t_s", "slowest_step_t_s"})
+                          "iterations_max_t_s", "slowest_step_t_s", "lane_change_tracking_rms_m",
+                          "lane_change_tracking_max_m"})
     CHECK(j.contains(key));
 }
 

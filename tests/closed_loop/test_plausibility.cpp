@@ -220,4 +220,20 @@ TEST_CASE("the learned lane-change planner drives the base lane change (LSTM-MPC
     if (l.planner_ms > 0.0) CHECK_FALSE(l.plan_outcome.empty());
   const VariantRun cubic = RunVariant(s, "lstm", ComparisonOptions{});
   CHECK(std::all_of(cubic.log.begin(), cubic.log.end(), [](const MpcStepLog& l) { return l.plan_outcome.empty(); }));
+  // Trackability: the tracking error of either planner's reference over the change, from the
+  // steps that drove one; the MPC keeps within the lane's free room (0.9 m each side) of it.
+  for (const VariantRun* r : {&run, &cubic}) {
+    double sum = 0.0, worst = 0.0;
+    int n = 0;
+    for (const MpcStepLog& l : r->log)
+      if (std::isfinite(l.reference_y_m)) {
+        sum += (l.ego.y_m - l.reference_y_m) * (l.ego.y_m - l.reference_y_m);
+        worst = std::max(worst, std::abs(l.ego.y_m - l.reference_y_m));
+        ++n;
+      }
+    REQUIRE(n > 10);
+    CHECK(r->metrics.lane_change_tracking_rms_m == Approx(std::sqrt(sum / n)));
+    CHECK(r->metrics.lane_change_tracking_max_m == Approx(worst));
+    CHECK(r->metrics.lane_change_tracking_max_m < 0.9);
+  }
 }

@@ -88,6 +88,11 @@ struct EpisodeMetrics {
   double lane_change_completion_s = std::numeric_limits<double>::quiet_NaN();
   bool lane_change_needed = false;     ///< the scenario's target lane differs from the start lane
   bool lane_change_completed = false;  ///< finite lane_change_completion_s
+  /// Trackability of the planner's reference: the RMS and the largest |y - y_ref| of the ego's
+  /// centre against the lane change's reference over the steps a change was driven (either
+  /// planner; MpcStepLog::reference_y_m); NaN without a change.
+  double lane_change_tracking_rms_m = std::numeric_limits<double>::quiet_NaN();
+  double lane_change_tracking_max_m = std::numeric_limits<double>::quiet_NaN();
   /// Entries of the ego's centre into the target lane that were followed by a return out of it.
   int lane_change_reversals = 0;
   /// "not-needed", "completed", "reversed" (back out of the target lane and not in it at the

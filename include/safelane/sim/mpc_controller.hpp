@@ -103,6 +103,9 @@ struct MpcStepLog {
   /// The learned planner's plan at this step, corrected (DecisionRecord::plan_outcome): "learned",
   /// "learned-delayed", "cubic-fallback", "rejected"; empty with the cubic planner or no plan.
   std::string plan_outcome;
+  /// The lateral position of the lane change's reference at this step's time (either planner's
+  /// manoeuvre), NaN while keeping a lane: with `ego` the tracking error of the change.
+  double reference_y_m = std::numeric_limits<double>::quiet_NaN();
   /// The forecasts of every vehicle in range (MPC grid); the MPC's keep-out constraints are
   /// built from those LaneChangeDecision::MpcObstacles keeps (followers_ignored left out).
   std::vector<VehicleTrack> predictions;

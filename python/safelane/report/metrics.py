@@ -54,6 +54,8 @@ METRICS = [
     Metric("accel_second_difference_rms_mps2", "accel. 2nd difference RMS", "m/s^2", True, 3, "comfort"),
     Metric("lane_change_completion_s", "lane change completed after", "s", True, 1, "efficiency"),
     Metric("lane_change_reversals", "lane change reversals", "-", True, 2, "efficiency"),
+    Metric("lane_change_tracking_rms_m", "lane change tracking error, RMS", "m", True, 3, "efficiency"),
+    Metric("lane_change_tracking_max_m", "lane change tracking error, max", "m", True, 3, "efficiency"),
     Metric("time_lost_s", "time lost", "s", True, 2, "efficiency"),
     Metric("mean_speed_mps", "mean speed", "m/s", False, 2, "efficiency"),
     Metric("distance_m", "distance", "m", False, 1, "efficiency"),
