@@ -16,12 +16,12 @@ def _run(*args):
 
 
 def test_the_committed_planner_comparison_is_what_the_script_makes():
-    r = _run("lane-change.json", os.path.join("lstm-planner", "lane-change.json"))
+    r = _run(os.path.join("lstm-planner", "cubic.json"), os.path.join("lstm-planner", "lane-change.json"))
     assert r.returncode == 0, r.stderr
     with open(os.path.join(MC, "lstm-planner", "paired.md"), encoding="utf-8") as f:
         assert r.stdout == f.read()
     # The configurations' difference is named, and every variant has its table.
-    assert 'lane_change_planner: absent vs "lstm"' in r.stdout
+    assert 'lane_change_planner: "cubic" vs "lstm"' in r.stdout
     for v in ("LSTM-MPC", "NIO-MPC", "CV-MPC", "oracle-MPC"):
         assert f"### {v}: other - baseline" in r.stdout
 
