@@ -11,6 +11,7 @@ report`'s paired tables compute them against a baseline variant (safelane.report
 Markdown. Both files must be runs of the same family (scenario definition, seeds); their
 configurations may differ, and the differences are printed."""
 import argparse
+import math
 import os
 import sys
 
@@ -82,14 +83,14 @@ def main():
             c = S.paired_comparison(pb, pa, m.lower_is_better, args.seed, key=f"{v}/{m.name}")
             if c.n == 0 or c.difference is None:
                 continue
-            mean_a = S.bootstrap_interval([x for x, y in zip(pa, pb) if x is not None and y is not None], "mean",
-                                          args.seed, key=f"{v}/{m.name}/a")
-            mean_b = S.bootstrap_interval([y for x, y in zip(pa, pb) if x is not None and y is not None], "mean",
-                                          args.seed, key=f"{v}/{m.name}/b")
+            # The means over the same pairs as the difference (pairs where both are defined).
+            both = [(x, y) for x, y in zip(pa, pb) if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)]
+            mean_a = sum(x for x, _ in both) / len(both)
+            mean_b = sum(y for _, y in both) / len(both)
             f = f"{{:.{m.decimals}f}}"
             d = c.difference
             p = "-" if c.p is None else f"{c.p:.3g}"
-            print(f"| {m.heading()} (n = {c.n}) | {f.format(mean_a.estimate)} | {f.format(mean_b.estimate)} | "
+            print(f"| {m.heading()} (n = {c.n}) | {f.format(mean_a)} | {f.format(mean_b)} | "
                   f"{f.format(d.estimate)} [{f.format(d.low)}, {f.format(d.high)}] | {p} | "
                   f"{c.better} / {c.worse} / {c.ties} |")
         print()
