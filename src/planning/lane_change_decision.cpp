@@ -44,7 +44,12 @@ LaneChangeDecision::LaneChangeDecision(const LaneChangeDecisionOptions& options,
       max_lateral_accel_mps2_(max_lateral_accel_mps2) {
   options_.Validate();
   if (options_.lane_change_planner == LaneChangePlannerKind::kLstm) {
-    learned_file_ = FindModelFile(options_.lc_planner_model);
+    try {
+      learned_file_ = FindModelFile(options_.lc_planner_model);
+    } catch (const InputError& e) {
+      // The lookup's message names the model and the folders searched; the key is the user's.
+      throw InvalidParameter("lc_planner_model", e.what());
+    }
     learned_ = std::make_shared<const LstmLaneChangePlannerModel>(LoadLstmLaneChangePlanner(learned_file_));
   }
 }

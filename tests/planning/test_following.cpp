@@ -144,5 +144,6 @@ TEST_CASE("the decision layer's planner switch: the learned planner's plan or th
   CHECK(r.plan_outcome != "learned");
   // A model that does not exist is named.
   o.lc_planner_model = "no-such-planner";
-  CHECK_THROWS_WITH(LaneChangeDecision(o, LaneChangePlannerParameters{}, road, 4.0), Catch::Contains("no-such-planner"));
+  CHECK_THROWS_WITH(LaneChangeDecision(o, LaneChangePlannerParameters{}, road, 4.0),
+                    Catch::Contains("lc_planner_model") && Catch::Contains("no-such-planner"));
 }
