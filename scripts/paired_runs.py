@@ -22,18 +22,13 @@ from safelane.report import stats as S  # noqa: E402
 
 
 def values_by_seed(run, variant, metric):
-    """{seed: value} of the metric (None where undefined or the episode failed)."""
-    out = {}
-    for e in run.episodes:
-        m = e.variants.get(variant)
-        out[e.seed] = None if (m is None or e.error) else R._number(m.get(metric))
-    return out
+    """{seed: value} of the metric (MonteCarloSet.values: None where undefined or failed)."""
+    return dict(zip((e.seed for e in run.episodes), run.values(variant, metric)))
 
 
 def flags_by_seed(run, variant, key):
-    """{seed: the record's value of `key`} (None where the variant did not run or failed)."""
-    return {e.seed: (None if (e.variants.get(variant) is None or e.error) else e.variants[variant].get(key))
-            for e in run.episodes}
+    """{seed: the record's value of `key`} (MonteCarloSet.flags)."""
+    return dict(zip((e.seed for e in run.episodes), run.flags(variant, key)))
 
 
 def main():
@@ -51,9 +46,10 @@ def main():
     if a.kind != "monte-carlo" or b.kind != "monte-carlo":
         print("paired_runs: both files must be Monte-Carlo results", file=sys.stderr)
         return 3
-    if R._load_json(args.baseline).get("scenario_definition") != R._load_json(args.other).get("scenario_definition"):
+    if a.scenario_definition != b.scenario_definition:
         print("paired_runs: the runs are of different scenario families", file=sys.stderr)
         return 3
+    sa, sb = R.MonteCarloSet([a]), R.MonteCarloSet([b])
     seeds = sorted({e.seed for e in a.episodes} & {e.seed for e in b.episodes})
     if not seeds:
         print("paired_runs: no episode seed in both runs", file=sys.stderr)
@@ -69,16 +65,16 @@ def main():
         print()
         print("| metric | baseline mean | other mean | difference [95 % CI] | p (Wilcoxon) | other better / worse / ties |")
         print("|---|---|---|---|---|---|")
-        done_a = flags_by_seed(a, v, "lane_change_completed")
-        done_b = flags_by_seed(b, v, "lane_change_completed")
-        need = flags_by_seed(a, v, "lane_change_needed")
+        done_a = flags_by_seed(sa, v, "lane_change_completed")
+        done_b = flags_by_seed(sb, v, "lane_change_completed")
+        need = flags_by_seed(sa, v, "lane_change_needed")
         n_need = sum(1 for s in seeds if need.get(s))
         print(f"| lane change not completed (of needed) | {sum(1 for s in seeds if need.get(s) and not done_a.get(s))} / {n_need} "
               f"| {sum(1 for s in seeds if need.get(s) and not done_b.get(s))} / {n_need} | | | |")
         for m in M.METRICS:
             if m.timing:
                 continue
-            xa, xb = values_by_seed(a, v, m.name), values_by_seed(b, v, m.name)
+            xa, xb = values_by_seed(sa, v, m.name), values_by_seed(sb, v, m.name)
             pa, pb = [xa.get(s) for s in seeds], [xb.get(s) for s in seeds]
             c = S.paired_comparison(pb, pa, m.lower_is_better, args.seed, key=f"{v}/{m.name}")
             if c.n == 0 or c.difference is None:

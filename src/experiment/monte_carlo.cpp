@@ -92,13 +92,14 @@ PreparedSweep PrepareSweep(const MonteCarloOptions& o) {
     throw InvalidParameter("variants", std::string(e.what()).substr(e.field().size() + 2));
   }
   const std::string& models = o.comparison.models;
+  const nlohmann::json lc_planner_model = LcPlannerModelJson(o.comparison);  // the same for every variant
   for (const VariantSpec& v : p.specs) {
     p.variants.push_back(v.name);
     nlohmann::json j = VariantSpecJson(v);
     // Where a built-in network's file is differs between machines (a build tree, an install):
     // its name in the model search path (docs/prediction.md, "Lookup by name") and its SHA-256.
     if (v.kind == VariantKind::kNetwork) j["model_file"] = std::filesystem::path(v.model_file).filename().string();
-    j["lc_planner_model"] = LcPlannerModelJson(o.comparison);
+    j["lc_planner_model"] = lc_planner_model;
     p.id.variant_specs.push_back(std::move(j));
   }
 

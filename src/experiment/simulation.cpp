@@ -92,9 +92,10 @@ SimulationResult RunSimulation(const std::vector<Scenario>& scenarios, const Sim
   // The base scenario: member and seed null; a family member: its index and seed (the same).
   const nlohmann::json member = o.seed >= 0 ? nlohmann::json(o.seed) : nlohmann::json(nullptr);
   nlohmann::json variant_specs = nlohmann::json::object();  // kind, model file and its SHA-256 of each
+  const nlohmann::json lc_planner_model = LcPlannerModelJson(copt);  // the same for every variant
   for (const VariantSpec& v : r.specs) {
     variant_specs[v.name] = VariantSpecJson(v);
-    variant_specs[v.name]["lc_planner_model"] = LcPlannerModelJson(copt);
+    variant_specs[v.name]["lc_planner_model"] = lc_planner_model;
   }
   summary["settings"] = {{"models", copt.models}, {"member", member}, {"seed", member}, {"variants", variants},
                          {"variant_specs", variant_specs}};

@@ -57,7 +57,6 @@ LaneChangeDecision::LaneChangeDecision(const LaneChangeDecisionOptions& options,
 void LaneChangeDecision::Reset() {
   manoeuvre_.reset();
   past_.clear();
-  learned_outcomes_ = {};
   committed_ = false;
   plan_shortfall_m_ = 0.0;
   lane_ = 0;
@@ -129,9 +128,7 @@ void LaneChangeDecision::KeepOrStartChange(const DecisionInput& in, const std::v
   if (learned_) {
     start = PlanLearned(in, request, predicted, r);
   } else {
-    const LaneChangePlan plan = planner_.Plan(request, predicted);
-    if (plan.accepted() && plan.reference && plan.start_delay_s <= 0.5 * in.period_s)
-      start = std::make_shared<const LaneChangeReference>(*plan.reference);
+    start = StartingNow(planner_.Plan(request, predicted), in.period_s);
   }
   r.planner_ms += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   if (start) {
@@ -146,6 +143,13 @@ void LaneChangeDecision::KeepOrStartChange(const DecisionInput& in, const std::v
   } else {
     r.decision = "waiting-for-gap";
   }
+}
+
+// The cubic planner's plan as the manoeuvre to start now: accepted and starting within half a
+// control period (a later start is asked again at the next replanning); null otherwise.
+std::shared_ptr<const LaneChangeManoeuvre> LaneChangeDecision::StartingNow(const LaneChangePlan& plan, double period_s) {
+  if (!plan.accepted() || !plan.reference || plan.start_delay_s > 0.5 * period_s) return nullptr;
+  return std::make_shared<const LaneChangeReference>(*plan.reference);
 }
 
 // The learned plan of a change that would start now, checked and corrected against the forecasts
@@ -164,15 +168,12 @@ std::shared_ptr<const LaneChangeManoeuvre> LaneChangeDecision::PlanLearned(const
   if (const double end = plan.lateral_fraction.back(); end > 0.5)
     for (double& f : plan.lateral_fraction) f /= end;
   const LearnedPlanCorrection c = CorrectLearnedPlan(plan, request, predicted, planner_);
-  ++learned_outcomes_[static_cast<std::size_t>(c.outcome)];
   r.plan_outcome = ToString(c.outcome);
   switch (c.outcome) {
     case LearnedPlanOutcome::kLearned:
       return std::make_shared<const LearnedLaneChangeReference>(plan, request.ego, target_y);
     case LearnedPlanOutcome::kCubicFallback:
-      if (c.cubic && c.cubic->accepted() && c.cubic->reference && c.cubic->start_delay_s <= 0.5 * in.period_s)
-        return std::make_shared<const LaneChangeReference>(*c.cubic->reference);
-      return nullptr;
+      return c.cubic ? StartingNow(*c.cubic, in.period_s) : nullptr;
     case LearnedPlanOutcome::kLearnedDelayed:
     case LearnedPlanOutcome::kRejected:
       return nullptr;

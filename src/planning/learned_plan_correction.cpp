@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "safelane/core/error.hpp"
 
@@ -63,14 +64,11 @@ LearnedPlanMargin CheckLearnedPlan(const LearnedLaneChangePlan& plan, const Lane
                                    const std::vector<VehicleTrack>& predicted, const SafeDistanceModel& model,
                                    double start_delay_s, const LearnedPlanCorrectionOptions& options) {
   options.Validate();
-  if (plan.lateral_fraction.empty() || plan.longitudinal_residual_m.size() != plan.lateral_fraction.size() ||
-      !(plan.duration_s > 0.0))
-    throw InvalidParameter("learned plan", "needs a positive duration and as many longitudinal as lateral points");
   if (request.target_lane < 1 || request.target_lane > road.lane_count())
     throw InvalidParameter("request.target_lane", "not a lane of the road");
   const TrajectoryPoint& e = request.ego;
   const VehicleGeometry& g = request.ego_geometry;
-  const LearnedLaneChangeReference ref(plan, e, road.LaneCenterY(request.target_lane), start_delay_s);
+  const LearnedLaneChangeReference ref(plan, e, road.LaneCenterY(request.target_lane), start_delay_s);  // checks the plan
   const double end = start_delay_s + plan.duration_s;
   const int steps = static_cast<int>(std::ceil(end / options.check_step_s - 1e-9));
   // The roles of the cubic planner's check (planning/lane_change_problem.hpp), fixed at the
@@ -81,13 +79,15 @@ LearnedPlanMargin CheckLearnedPlan(const LearnedLaneChangePlan& plan, const Lane
   const int source_lane = road.LaneAt(e.y_m);
   std::vector<char> target(predicted.size(), 0);
   std::size_t leader = predicted.size();
+  double leader_x = std::numeric_limits<double>::infinity();
   for (std::size_t j = 0; j < predicted.size(); ++j) {
     const TrajectoryPoint p = predicted[j].trajectory.Sample(e.t_s);
     const int lane = road.LaneAt(p.y_m);
     target[j] = lane == request.target_lane;
-    if (lane == source_lane && p.x_m > e.x_m &&
-        (leader == predicted.size() || p.x_m < predicted[leader].trajectory.Sample(e.t_s).x_m))
+    if (lane == source_lane && p.x_m > e.x_m && p.x_m < leader_x) {
       leader = j;
+      leader_x = p.x_m;
+    }
   }
   LearnedPlanMargin m;
   for (int i = 0; i <= steps; ++i) {

@@ -127,7 +127,6 @@ TEST_CASE("the decision layer's planner switch: the learned planner's plan or th
     const bool learned = dynamic_cast<const LearnedLaneChangeReference*>(decision.manoeuvre()) != nullptr;
     CHECK(learned == (kind == LaneChangePlannerKind::kLstm));
     CHECK(r.plan_outcome == (kind == LaneChangePlannerKind::kLstm ? "learned" : ""));
-    CHECK(decision.learned_plan_outcomes()[0] == (kind == LaneChangePlannerKind::kLstm ? 1 : 0));
     // Either plan ends in the target lane's centre.
     CHECK(decision.manoeuvre()->Sample(decision.manoeuvre()->lane_change_end_time_s() + 1.0).y_m ==
           Approx(road.LaneCenterY(3)).margin(1e-9));

@@ -4,7 +4,6 @@
 // past its point of no return (commit), which lanes the MPC may use (the corridor), and the
 // speed it is asked to drive behind the vehicles ahead (car following). The same rules for every
 // predictor: the MPC variants differ only in the forecasts they are given.
-#include <array>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -191,8 +190,6 @@ class LaneChangeDecision {
   int lane() const { return lane_; }
   int changes_started() const { return changes_started_; }
   int aborts() const { return aborts_; }
-  /// How the learned planner's plans were used (kLstm), by LearnedPlanOutcome, this episode.
-  const std::array<int, 4>& learned_plan_outcomes() const { return learned_outcomes_; }
   /// The learned planner's model file (kLstm), else "".
   const std::string& lc_planner_model_file() const { return learned_file_; }
   const LaneChangeDecisionOptions& options() const { return options_; }
@@ -215,6 +212,7 @@ class LaneChangeDecision {
   bool InLaneCorridor(const DecisionInput& in, int lane) const;
   void DriveChange(const DecisionInput& in, const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
   void KeepOrStartChange(const DecisionInput& in, const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
+  static std::shared_ptr<const LaneChangeManoeuvre> StartingNow(const LaneChangePlan& plan, double period_s);
   /// The learned planner's plan for `request`, corrected (kLstm); the manoeuvre to start now, or null.
   std::shared_ptr<const LaneChangeManoeuvre> PlanLearned(const DecisionInput& in, const LaneChangeRequest& request,
                                                          const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
@@ -235,7 +233,6 @@ class LaneChangeDecision {
   std::shared_ptr<const LstmLaneChangePlannerModel> learned_;  ///< kLstm
   std::string learned_file_;
   std::deque<PastSample> past_;  ///< the last window of the ego (kLstm), oldest first
-  std::array<int, 4> learned_outcomes_{};
   /// How far short of the path's end, toward the source lane, the last solve of the change
   /// planned to end [m]; more than half a lane: the MPC turned back and the change is aborted.
   double plan_shortfall_m_ = 0.0;

@@ -47,13 +47,13 @@
 // With the plan's own timing (kPlanned) the penalty also acts on f and D, and the cheapest way
 // to lower it on the congested NGSIM changes is to leave the source lane sooner and change in
 // less time: the plans became much shorter than the drivers', with a higher lateral
-// acceleration and a larger lateral error against them (docs/lane-change-planner.md). The weight lambda = 1 (LaneChangeSafetyPenalty::weight): the
-// drivers' own plans, the imitation targets, violate the Gipps distance of the default
-// parameters in many NGSIM changes (congested US-101), so the penalty must be able to move r
-// away from the driver's where they do, yet it stays a fraction of the imitation loss where
-// they do not (most changes: the median penalty of the drivers is far below its mean); the
-// figures for 0.05-1 are in the docs. Exact gradients of the
-// whole loss (tests/planning/test_lstm_planner.cpp checks them against central differences).
+// acceleration and a larger lateral error against them (docs/lane-change-planner.md).
+// The weight lambda = 1 (LaneChangeSafetyPenalty::weight): the drivers' own plans, the
+// imitation targets, violate the Gipps distance of the default parameters in many NGSIM changes
+// (congested US-101), so the penalty must be able to move r away from the driver's where they
+// do, yet it is ~0 where they do not (most changes); the weight sweep is in the docs. Exact
+// gradients of the whole loss (tests/planning/test_lstm_planner.cpp checks them against
+// central differences).
 #include <array>
 #include <cmath>
 #include <functional>

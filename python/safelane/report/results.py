@@ -96,6 +96,7 @@ class MonteCarloFile:
         self.scenario = _field(sweep, "scenario", path + ": sweep")
         self.sweep = sweep
         self.config = j.get("config")
+        self.scenario_definition = j.get("scenario_definition")  # the family: what makes two runs pairable
         self.provenance = j.get("provenance") or {}
         self.commit = self.provenance.get("commit", sweep.get("commit"))
         if j.get("format") == "safelane-sweep-shard":
