@@ -249,7 +249,7 @@ ReadReport ReadSubsetFile(const std::string& path, const SubsetReaderOptions& op
   ReadReport report;
   Malformed bad{path, options.skip_malformed, options.max_messages, report};
   Header h;
-  struct Cols { int id, frame, lx, ly, vel, acc, gap, thw; } c{};
+  struct Cols { int id, frame, lx, ly, vel, acc, gap, thw, gt; } c{};
   std::size_t needed = 0;
   std::array<std::string_view, kMaxFields> f;
   report.bytes = StreamLines(path, options.buffer_bytes, [&](long line_no, std::string_view line) {
@@ -257,7 +257,7 @@ ReadReport ReadSubsetFile(const std::string& path, const SubsetReaderOptions& op
       h = ParseHeader(path, line);
       c = {Require(h, "Vehicle_ID", path), Require(h, "Frame_ID", path), Require(h, "local_x(m)", path),
            Require(h, "local_y(m)", path), Require(h, "v_Vel(m)", path), Require(h, "v_Acc(m)", path),
-           h.Find("Space_Headway(m)"), h.Find("Time_Headway")};
+           h.Find("Space_Headway(m)"), h.Find("Time_Headway"), h.Find("Global_Time")};
       needed = h.names.size();
       return;
     }
@@ -279,6 +279,11 @@ ReadReport ReadSubsetFile(const std::string& path, const SubsetReaderOptions& op
     if (!ParseDouble(f[c.acc], a)) return bad(line_no, "bad v_Acc(m) '" + std::string(f[c.acc]) + "'");
     r.vehicle_id = static_cast<int>(id);
     r.frame = frame;
+    if (c.gt >= 0) {
+      long gt = 0;
+      if (!ParseLong(f[c.gt], gt)) return bad(line_no, "bad Global_Time '" + std::string(f[c.gt]) + "'");
+      r.global_time_ms = gt;
+    }
     r.x_m = ly;
     r.y_m = -lx;
     r.speed_mps = v;

@@ -76,6 +76,11 @@ struct ProcessedTrack {
   VehicleGeometry geometry;
   std::vector<HistorySample> samples;  ///< 5 Hz, oldest first; state.t_s = frame * frame period
   std::vector<long> frames;            ///< Frame_ID of each sample
+  /// Which recording the frames count in: tracks with equal `scene` and equal Frame_IDs are
+  /// simultaneous (the neighbours of neighbour_grid.hpp). Global_Time / frame period - Frame_ID
+  /// of the first record (NGSIM US-101's three 15-min periods each number their frames from
+  /// their own origin; the simulation's episodes have distinct Frame_IDs); 0 without Global_Time.
+  long long scene = 0;
   std::vector<LaneChange> changes;     ///< in time order
   Split split = Split::kTrain;
 };

@@ -28,6 +28,7 @@ namespace safelane {
 struct NgsimRecord {
   int vehicle_id = 0;
   long frame = 0;            ///< NGSIM Frame_ID (0.1 s per frame)
+  long long global_time_ms = -1;  ///< NGSIM Global_Time (epoch ms); -1 = not in the file
   double x_m = 0.0;          ///< along the road (NGSIM Local_Y), front centre
   double y_m = 0.0;          ///< to the left (-NGSIM Local_X)
   double speed_mps = 0.0;

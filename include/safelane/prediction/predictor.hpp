@@ -20,6 +20,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,11 @@ struct AgentHistory {
 /// Everything a predictor may use: all observed vehicles at one instant, and the road.
 struct PredictionScene {
   double time_s = 0.0;  ///< the present
-  std::vector<AgentHistory> agents;
+  std::vector<AgentHistory> agents;  ///< the vehicles to predict
+  /// The observing vehicle's own history (the ego in the closed loop), when given: not predicted,
+  /// but a neighbour of the predicted vehicles like any other for the predictors that look at neighbours
+  /// (the social model, neighbour_grid.hpp); the others ignore it.
+  std::optional<AgentHistory> ego;
   Highway highway;
 };
 
@@ -75,6 +80,9 @@ class Predictor {
     for (std::size_t i = 0; i < scene.agents.size(); ++i) out.push_back(Predict(scene, i, times_s));
     return out;
   }
+  /// True when a vehicle's forecast depends on the other vehicles of the scene (the social model):
+  /// then a scene must hold their real neighbours, not unrelated vehicles batched together.
+  virtual bool uses_neighbours() const { return false; }
   /// True when PredictIntentions() is a learned estimate (the intention model).
   virtual bool has_intention() const { return false; }
   /// Lane-change intention of every agent; predictors without one answer "keep" for all.

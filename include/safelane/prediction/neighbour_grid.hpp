@@ -1,0 +1,113 @@
+#pragma once
+// The neighbour context of a predicted vehicle (the social model's input, networks.hpp):
+// six slots, the leader and the follower in its own lane and in each adjacent lane, each a
+// short history of where that vehicle was relative to the target.
+//
+// Slots. At the present, a vehicle is in the target's own lane, the lane to its left (+y) or to
+// its right (-y) by Highway::LaneAt of its lateral position (off the road: in no slot; the
+// target's own lane is NearestLane when it is itself off the road). In each of these lanes the
+// leader is the nearest vehicle with 0 < dx <= ahead_m and the follower the nearest with
+// -behind_m <= dx <= 0, dx = x_other - x_target of the reference points (state.x_m: the centre
+// in the simulation's closed loop; the front centre in NGSIM-format data, which both the NGSIM
+// subset and the simulated data set are). A lane beyond the road edge has no vehicles: its two
+// slots stay empty. Defaults: 100 m ahead (a gap of 100 m closes within the 5 s horizon only
+// at 20 m/s of closing speed, beyond what highway traffic shows) and 50 m behind (a follower
+// matters by closing up or being cut in front of, over a shorter range: project choice).
+//
+// Why six slots and not CS-LSTM's 13 x 3 grid (Deo & Trivedi 2018: 39 cells of 15 ft over
+// +-90 ft in three lanes, a convolutional pooling over the cells): the grid's cells are mostly
+// empty and its convolution needs much data to learn that; on the NGSIM subset (only sampled
+// vehicles: typically no neighbour at all, see docs/prediction.md) and a few hundred thousand
+// simulated windows, six named slots with their distance as a feature carry the same nearest
+// neighbours in 24 numbers per step, and the slots a lane-change decision looks at (MOBIL:
+// the leaders and followers of the own and the target lane) are exactly these.
+//
+// Features of a slot at each history step k (the slot's vehicle is chosen at the present and
+// followed back through its own history): presence (1/0), relative x, relative y and relative
+// speed (speed_other - speed_target) [m, m, m/s]. A step that the neighbour's observed history
+// does not reach back to, and every step of an empty slot, has all four zero (masked).
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "safelane/core/highway.hpp"
+#include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/predictor.hpp"
+
+namespace safelane {
+
+constexpr int kNeighbourSlots = 6;
+constexpr int kNeighbourFeatureCount = 4;  ///< presence, rel x, rel y, rel speed
+enum class NeighbourSlot : int { kLeader = 0, kFollower = 1, kLeftLeader = 2, kLeftFollower = 3, kRightLeader = 4, kRightFollower = 5 };
+inline const std::array<const char*, kNeighbourSlots>& NeighbourSlotNames() {
+  static const std::array<const char*, kNeighbourSlots> names = {"leader", "follower", "left_leader", "left_follower",
+                                                                 "right_leader", "right_follower"};
+  return names;
+}
+/// The fixed scales dividing the features for the network input (presence unscaled): 50 m,
+/// a lane width of 3.5 m, 5 m/s; masked entries stay zero.
+constexpr std::array<double, kNeighbourFeatureCount> kNeighbourInputScale = {1.0, 50.0, 3.5, 5.0};
+
+struct NeighbourGridOptions {
+  double ahead_m = 100.0;  ///< leaders: 0 < dx <= ahead_m
+  double behind_m = 50.0;  ///< followers: -behind_m <= dx <= 0
+  void Validate(const std::string& prefix = "neighbours") const;
+};
+
+/// A possible neighbour: its sample at the target's present and how many steps of the target's
+/// grid its history covers: present[-(observed_steps - 1)] .. present[0] are its samples at the
+/// grid times present - (observed_steps - 1) period .. present. observed_steps < 1: ignored.
+struct NeighbourCandidate {
+  const HistorySample* present = nullptr;
+  int observed_steps = 0;
+};
+
+/// The slot features of a target whose history is `target[0 .. steps-1]` (oldest first, last =
+/// the present, on the grid), among `candidates` (the target itself must not be one), written
+/// to out[(k * kNeighbourSlots + slot) * kNeighbourFeatureCount + feature], k = 0 oldest.
+/// Returns the slot of every candidate (-1 = in none) when `slots` is given.
+void NeighbourFeatures(const HistorySample* target, int steps, const std::vector<NeighbourCandidate>& candidates,
+                       const Highway& highway, const NeighbourGridOptions& options, float* out,
+                       std::vector<int>* slots = nullptr);
+
+/// The neighbours of every predicted vehicle of a scene: all histories (of scene.agents and the
+/// ego) resampled on each one's grid present - k period (ResampleHistory), how far back each was
+/// observed, and the slot features of scene.agents[i] among all other vehicles of the scene.
+class SceneNeighbours {
+ public:
+  SceneNeighbours(const PredictionScene& scene, int steps, double period_s);
+  /// The resampled history of scene.agents[i] (what the networks' own features are computed from).
+  const std::vector<HistorySample>& history(std::size_t i) const { return histories_[i]; }
+  void Features(std::size_t i, const Highway& highway, const NeighbourGridOptions& options, float* out) const;
+
+ private:
+  int steps_;
+  std::vector<std::vector<HistorySample>> histories_;  ///< scene.agents, then the ego
+  std::vector<int> observed_;                          ///< grid steps within each observed history
+  std::vector<double> present_t_;
+};
+
+/// Which samples of a data set's tracks are simultaneous: (scene, Frame_ID) -> the samples.
+class FrameIndex {
+ public:
+  struct Entry {
+    long long scene = 0;
+    long frame = 0;
+    int track = 0, sample = 0;
+  };
+  explicit FrameIndex(const Dataset& data);
+  /// The samples of all tracks at the frame of tracks[track].samples[sample] (itself included).
+  std::pair<const Entry*, const Entry*> At(int track, int sample) const;
+
+ private:
+  const Dataset& data_;
+  std::vector<Entry> entries_;  ///< sorted by scene, frame, track
+};
+
+/// The slot features of window (track, present) with `steps` of history among the other
+/// tracks of the same frame: the same function as the predictors use (NeighbourFeatures).
+void WindowNeighbourFeatures(const Dataset& data, const FrameIndex& index, int track, int present, int steps,
+                             const NeighbourGridOptions& options, float* out);
+
+}  // namespace safelane

@@ -1,0 +1,116 @@
+// The neighbour context (neighbour_grid.hpp) on hand-made scenes: a slot filled with the
+// neighbour's history, empty slots, a neighbour observed for part of the history, the ego as a
+// neighbour, and the lanes beyond the road edge.
+#include <catch2/catch.hpp>
+
+#include "safelane/prediction/neighbour_grid.hpp"
+
+using namespace safelane;
+
+namespace {
+
+constexpr double kExact = 1e-5;  // float storage of metre-scale differences
+constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
+
+// Three lanes of 3.5 m, lane 1's centre at y = -3.5 (lane 2 at 0, lane 3 at +3.5).
+Highway ThreeLanes() {
+  HighwayParameters p;
+  p.lane_count = 3;
+  p.lane_width_m = 3.5;
+  p.first_lane_center_y_m = -3.5;
+  return Highway(p);
+}
+
+// A vehicle at constant speed along x in lateral position y, sampled every 0.2 s up to t = 0.
+AgentHistory Straight(int id, double x0, double y, double speed, int samples = 16) {
+  AgentHistory a;
+  a.id = id;
+  for (int k = samples - 1; k >= 0; --k) {
+    HistorySample s;
+    s.state.t_s = -0.2 * k;
+    s.state.x_m = x0 - speed * 0.2 * k;
+    s.state.y_m = y;
+    s.state.speed_mps = speed;
+    a.samples.push_back(s);
+  }
+  return a;
+}
+
+std::vector<float> SlotsOf(const PredictionScene& scene, std::size_t target, const NeighbourGridOptions& o = {}) {
+  std::vector<float> f(16 * S * G);
+  SceneNeighbours(scene, 16, 0.2).Features(target, scene.highway, o, f.data());
+  return f;
+}
+float At(const std::vector<float>& f, int step, NeighbourSlot s, int feature) {
+  return f[(step * S + static_cast<int>(s)) * G + feature];
+}
+bool SlotEmpty(const std::vector<float>& f, NeighbourSlot s) {
+  for (int k = 0; k < 16; ++k)
+    for (int g = 0; g < G; ++g)
+      if (At(f, k, s, g) != 0.0f) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("Neighbour slots: the nearest leader and follower per lane, their history, empty slots", "[unit][prediction]") {
+  PredictionScene scene;
+  scene.highway = ThreeLanes();
+  scene.agents.push_back(Straight(1, 100.0, 0.0, 20.0));   // the target, lane 2
+  scene.agents.push_back(Straight(2, 130.0, 0.2, 18.0));   // own-lane leader, 30 m ahead
+  scene.agents.push_back(Straight(3, 160.0, -0.1, 25.0));  // further ahead in the own lane: not the leader
+  scene.agents.push_back(Straight(4, 80.0, 3.4, 22.0));    // left follower, 20 m behind
+  scene.agents.push_back(Straight(5, 260.0, -3.5, 20.0));  // right lane but 160 m ahead: beyond 100 m
+  const std::vector<float> f = SlotsOf(scene, 0);
+  for (int k = 0; k < 16; ++k) {
+    const double tau = -0.2 * (15 - k);  // relative positions change with the speed difference
+    CHECK(At(f, k, NeighbourSlot::kLeader, 0) == 1.0f);
+    CHECK(At(f, k, NeighbourSlot::kLeader, 1) == Approx(30.0 + (18.0 - 20.0) * tau).margin(kExact));
+    CHECK(At(f, k, NeighbourSlot::kLeader, 2) == Approx(0.2).margin(kExact));
+    CHECK(At(f, k, NeighbourSlot::kLeader, 3) == Approx(-2.0).margin(kExact));
+    CHECK(At(f, k, NeighbourSlot::kLeftFollower, 0) == 1.0f);
+    CHECK(At(f, k, NeighbourSlot::kLeftFollower, 1) == Approx(-20.0 + 2.0 * tau).margin(kExact));
+    CHECK(At(f, k, NeighbourSlot::kLeftFollower, 2) == Approx(3.4).margin(kExact));
+  }
+  CHECK(SlotEmpty(f, NeighbourSlot::kFollower));
+  CHECK(SlotEmpty(f, NeighbourSlot::kLeftLeader));
+  CHECK(SlotEmpty(f, NeighbourSlot::kRightLeader));
+  CHECK(SlotEmpty(f, NeighbourSlot::kRightFollower));
+  // A longer range takes vehicle 5 as the right leader.
+  NeighbourGridOptions wide;
+  wide.ahead_m = 200.0;
+  CHECK(At(SlotsOf(scene, 0, wide), 15, NeighbourSlot::kRightLeader, 1) == Approx(160.0).margin(kExact));
+
+  SECTION("a neighbour observed for only part of the history is masked before it") {
+    scene.agents[1] = Straight(2, 130.0, 0.2, 18.0, 6);  // 1 s of history: the last 6 grid steps
+    const std::vector<float> g = SlotsOf(scene, 0);
+    for (int k = 0; k < 16; ++k) CHECK(At(g, k, NeighbourSlot::kLeader, 0) == (k >= 10 ? 1.0f : 0.0f));
+    CHECK(At(g, 9, NeighbourSlot::kLeader, 1) == 0.0f);
+  }
+}
+
+TEST_CASE("Neighbour slots: the ego is a neighbour, the road edge has no lane beyond it", "[unit][prediction]") {
+  PredictionScene scene;
+  scene.highway = ThreeLanes();
+  scene.agents.push_back(Straight(1, 100.0, -3.5, 20.0));  // the target in lane 1, the rightmost
+  std::vector<float> f = SlotsOf(scene, 0);
+  for (int s = 0; s < S; ++s) CHECK(SlotEmpty(f, static_cast<NeighbourSlot>(s)));
+  // The ego in the lane to the left, 10 m ahead: the target's left leader.
+  scene.ego = Straight(0, 110.0, 0.0, 21.0);
+  f = SlotsOf(scene, 0);
+  CHECK(At(f, 15, NeighbourSlot::kLeftLeader, 0) == 1.0f);
+  CHECK(At(f, 15, NeighbourSlot::kLeftLeader, 1) == Approx(10.0).margin(kExact));
+  CHECK(At(f, 15, NeighbourSlot::kLeftLeader, 3) == Approx(1.0).margin(kExact));
+  // A vehicle right of the road edge (on the shoulder, y = -7 m) is in no slot: lane 1 has no
+  // right lane, so the right slots stay empty.
+  scene.agents.push_back(Straight(2, 105.0, -7.0, 20.0));
+  f = SlotsOf(scene, 0);
+  CHECK(SlotEmpty(f, NeighbourSlot::kRightLeader));
+  CHECK(SlotEmpty(f, NeighbourSlot::kRightFollower));
+  CHECK(SlotEmpty(f, NeighbourSlot::kLeader));
+  // The same vehicle at the other side of the target in lane 3 would be two lanes away: none.
+  scene.agents[1] = Straight(2, 105.0, 3.5, 20.0);
+  f = SlotsOf(scene, 0);
+  for (int s : {0, 1, 3, 4, 5}) CHECK(SlotEmpty(f, static_cast<NeighbourSlot>(s)));
+}
+
