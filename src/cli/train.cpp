@@ -180,7 +180,7 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
       },
       "train, protocol");
   sub->add_option("--data", o->data, "NGSIM data: a folder of the metric subset (its CSVs, or its root with tracks/) or an official export CSV")->required();
-  sub->add_option("--model", o->kind, "Network to train")->check(CLI::IsMember({"lstm", "nio", "intention", "lc-planner"}))->capture_default_str();
+  sub->add_option("--model", o->kind, "Network to train")->check(CLI::IsMember({"lstm", "nio", "intention", "social", "lc-planner"}))->capture_default_str();
   sub->add_option("--out", o->out, "Model file to write")->required()->check(kWritableFile);
   sub->add_option("--name", o->name, "Model name stored in the file (default: the file's stem)");
   sub->add_option("--seed", o->seed, "Seed of the initialisation and the batch order")->capture_default_str();

@@ -27,6 +27,7 @@ std::string ToString(ModelKind k) {
     case ModelKind::kNio: return "nio";
     case ModelKind::kLstm: return "lstm";
     case ModelKind::kIntention: return "intention";
+    case ModelKind::kSocial: return "social";
   }
   return "lstm";
 }
@@ -35,7 +36,8 @@ ModelKind ModelKindFromString(const std::string& s) {
   if (s == "nio") return ModelKind::kNio;
   if (s == "lstm") return ModelKind::kLstm;
   if (s == "intention") return ModelKind::kIntention;
-  throw InvalidParameter("model kind", "unknown '" + s + "' (nio, lstm, intention)");
+  if (s == "social") return ModelKind::kSocial;
+  throw InvalidParameter("model kind", "unknown '" + s + "' (nio, lstm, intention, social)");
 }
 
 void ArchitectureOptions::Validate(const std::string& prefix) const {
@@ -50,6 +52,7 @@ void ArchitectureOptions::Validate(const std::string& prefix) const {
   pos(encoder_hidden, "encoder_hidden");
   pos(decoder_hidden, "decoder_hidden");
   pos(classifier_hidden, "classifier_hidden");
+  pos(neighbour_hidden, "neighbour_hidden");
   // Upper bounds: far above any useful size, low enough that a corrupt file cannot make the
   // loader allocate gigabytes (project choice).
   auto at_most = [&](int v, int hi, const char* f) {
@@ -62,6 +65,8 @@ void ArchitectureOptions::Validate(const std::string& prefix) const {
   at_most(encoder_hidden, 4096, "encoder_hidden");
   at_most(decoder_hidden, 4096, "decoder_hidden");
   at_most(classifier_hidden, 4096, "classifier_hidden");
+  at_most(neighbour_hidden, 4096, "neighbour_hidden");
+  neighbours.Validate(prefix + ".neighbours");
   detail::RequirePositive(period_s, prefix + ".period_s");
   if (nio_delays > history_steps) throw InvalidParameter(prefix + ".nio_delays", "must not exceed history_steps");
   if (features != kFeatureCount) throw InvalidParameter(prefix + ".features", "must be " + std::to_string(kFeatureCount));
@@ -169,11 +174,18 @@ ProtocolOptions ProtocolFromJson(const json& j) {
   return p;
 }
 
-json ArchitectureToJson(const ArchitectureOptions& a) {
-  return {{"features", a.features}, {"feature_names", std::vector<std::string>(FeatureNames().begin(), FeatureNames().end())},
+json ArchitectureToJson(const ArchitectureOptions& a, ModelKind kind) {
+  json j = {{"features", a.features}, {"feature_names", std::vector<std::string>(FeatureNames().begin(), FeatureNames().end())},
           {"history_steps", a.history_steps}, {"future_steps", a.future_steps}, {"period_s", a.period_s},
           {"nio_delays", a.nio_delays}, {"nio_hidden", a.nio_hidden}, {"encoder_hidden", a.encoder_hidden},
           {"decoder_hidden", a.decoder_hidden}, {"classifier_hidden", a.classifier_hidden}};
+  if (kind == ModelKind::kSocial) {
+    j["neighbour_hidden"] = a.neighbour_hidden;
+    j["neighbour_ahead_m"] = a.neighbours.ahead_m;
+    j["neighbour_behind_m"] = a.neighbours.behind_m;
+    j["neighbour_slots"] = std::vector<std::string>(NeighbourSlotNames().begin(), NeighbourSlotNames().end());
+  }
+  return j;
 }
 
 ArchitectureOptions ArchitectureFromJson(const json& j) {
@@ -187,6 +199,11 @@ ArchitectureOptions ArchitectureFromJson(const json& j) {
   a.encoder_hidden = IntField(j, "encoder_hidden", INT_MIN, INT_MAX);  // range checked by Validate
   a.decoder_hidden = IntField(j, "decoder_hidden", INT_MIN, INT_MAX);  // range checked by Validate
   a.classifier_hidden = IntField(j, "classifier_hidden", INT_MIN, INT_MAX);  // range checked by Validate
+  if (j.contains("neighbour_hidden")) {  // kind social only
+    a.neighbour_hidden = IntField(j, "neighbour_hidden", INT_MIN, INT_MAX);  // range checked by Validate
+    a.neighbours.ahead_m = j.at("neighbour_ahead_m");
+    a.neighbours.behind_m = j.at("neighbour_behind_m");
+  }
   return a;
 }
 
@@ -196,7 +213,7 @@ void SaveModel(const PredictionModel& model, const std::string& path) {
   json content;
   content["name"] = model.name;
   content["kind"] = ToString(model.kind);
-  content["architecture"] = ArchitectureToJson(model.architecture);
+  content["architecture"] = ArchitectureToJson(model.architecture, model.kind);
   content["protocol"] = ProtocolToJson(model.protocol);
   content["normalisation"] = {{"input_mean", model.normalisation.input_mean},
                               {"input_std", model.normalisation.input_std},

@@ -91,14 +91,32 @@ void NetworkPredictor::Run(const PredictionScene& scene, const std::vector<std::
   batch.history.assign(H, nn::Matrix<float>(F, B));
   std::vector<float> feat(static_cast<std::size_t>(H) * F);
   std::vector<TrajectoryPoint> present(B);
+  // The social model: every vehicle of the scene (and the ego) resampled once, the slots of each
+  // predicted vehicle among them.
+  const bool social = model_.kind == ModelKind::kSocial;
+  std::unique_ptr<SceneNeighbours> around;
+  std::vector<float> slot_features;
+  constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
+  if (social) {
+    around = std::make_unique<SceneNeighbours>(scene, H, arch.period_s);
+    batch.neighbours.assign(H, nn::Matrix<float>(G, S * B));
+    slot_features.resize(static_cast<std::size_t>(H) * S * G);
+  }
   for (Eigen::Index j = 0; j < B; ++j) {
     const AgentHistory& a = scene.agents[agents[j]];
-    const std::vector<HistorySample> h = ResampleHistory(a, H, arch.period_s);
+    const std::vector<HistorySample> h = social ? around->history(agents[j]) : ResampleHistory(a, H, arch.period_s);
     present[j] = h.back().state;
     HistoryFeatures(h.data(), H, scene.highway, feat.data());
     for (int k = 0; k < H; ++k)
       for (int f = 0; f < F; ++f)
         batch.history[k](f, j) = static_cast<float>((feat[k * F + f] - model_.normalisation.input_mean[f]) / model_.normalisation.input_std[f]);
+    if (social) {
+      around->Features(agents[j], scene.highway, arch.neighbours, slot_features.data());
+      for (int k = 0; k < H; ++k)
+        for (int s = 0; s < S; ++s)
+          for (int g = 0; g < G; ++g)
+            batch.neighbours[k](g, s * B + j) = static_cast<float>(slot_features[(k * S + s) * G + g] / kNeighbourInputScale[g]);
+    }
   }
   auto& nets = const_cast<ModelNetworks<float>&>(model_.networks);
   intentions = Eigen::Matrix3Xd::Zero(3, B);
@@ -110,6 +128,7 @@ void NetworkPredictor::Run(const PredictionScene& scene, const std::vector<std::
     batch.condition = p;
   }
   if (nets.nio) y = nets.nio->Predict(batch);
+  else if (nets.social) y = nets.social->Predict(batch);
   else y = nets.trajectory->Predict(batch);
   positions.assign(B, Eigen::Matrix2Xd(2, N));
   const double scale = model_.normalisation.target_scale_m;

@@ -34,11 +34,20 @@ void TrainOptions::Validate(const std::string& prefix) const {
   if (resume && checkpoint_path.empty()) throw InvalidParameter(prefix + ".resume", "needs a checkpoint path");
 }
 
-WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& windows, int H, int N) {
+WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& windows, int H, int N,
+                                const NeighbourGridOptions* neighbours) {
   const Highway highway(data.options.highway);
   WindowTensors t;
   const Eigen::Index n = static_cast<Eigen::Index>(windows.size());
   t.history.resize(H * kFeatureCount, n);
+  if (neighbours) {
+    const FrameIndex index(data);
+    t.neighbours.resize(H * kNeighbourSlots * kNeighbourFeatureCount, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const Window& w = data.windows[windows[j]];
+      WindowNeighbourFeatures(data, index, w.track, w.present, H, *neighbours, t.neighbours.col(j).data());
+    }
+  }
   t.residual.setZero(2 * N, n);
   t.labels.resize(n);
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -72,6 +81,16 @@ void AppendMirrorImages(WindowTensors& t, int F) {
   for (Eigen::Index k = 0; k < H; ++k) {
     t.history.row(k * F + kDy).tail(n) *= -1.0f;
     t.history.row(k * F + kLaneOffset).tail(n) *= -1.0f;
+  }
+  if (t.neighbours.size()) {
+    constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount, kRelY = 2;
+    const std::array<int, S> mirror = {0, 1, 4, 5, 2, 3};  // left leader/follower <-> right leader/follower
+    const Eigen::MatrixXf original = t.neighbours;
+    t.neighbours.conservativeResize(Eigen::NoChange, 2 * n);
+    for (Eigen::Index k = 0; k < H; ++k)
+      for (int s = 0; s < S; ++s)
+        for (int g = 0; g < G; ++g)
+          t.neighbours.row((k * S + mirror[s]) * G + g).tail(n) = original.row((k * S + s) * G + g) * (g == kRelY ? -1.0f : 1.0f);
   }
   for (Eigen::Index r = 1; r < t.residual.rows(); r += 2) t.residual.row(r).tail(n) *= -1.0f;
   t.labels.resize(2 * n);
@@ -117,6 +136,15 @@ Batch<float> MakeBatch(const WindowTensors& t, const std::vector<int>& cols, con
         b.history[k](f, j) = static_cast<float>((t.history(k * F + f, c) - norm.input_mean[f]) / norm.input_std[f]);
     b.target.col(j) = t.residual.col(c) * inv_scale;
     b.labels[j] = t.labels[c];
+  }
+  if (t.neighbours.size()) {
+    constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
+    b.neighbours.assign(H, nn::Matrix<float>(G, S * B));
+    for (Eigen::Index j = 0; j < B; ++j)
+      for (int k = 0; k < H; ++k)
+        for (int s = 0; s < S; ++s)
+          for (int g = 0; g < G; ++g)
+            b.neighbours[k](g, s * B + j) = static_cast<float>(t.neighbours((k * S + s) * G + g, cols[j]) / kNeighbourInputScale[g]);
   }
   return b;
 }
@@ -166,7 +194,7 @@ Validation Validate(ModelNetworks<float>& nets, const WindowTensors& val, const 
       }
       b.condition = p;
     }
-    const nn::Matrix<float> y = nets.nio ? nets.nio->Predict(b) : nets.trajectory->Predict(b);
+    const nn::Matrix<float> y = nets.nio ? nets.nio->Predict(b) : nets.social ? nets.social->Predict(b) : nets.trajectory->Predict(b);
     const Eigen::MatrixXd e = ((y - b.target).cast<double>()) * norm.target_scale_m;
     se += e.squaredNorm();
     se5 += e.bottomRows(2).squaredNorm();
@@ -218,9 +246,10 @@ TrainingWindows SelectTrainingWindows(const Dataset& data, const TrainOptions& o
     w.train_ids.swap(sub);
   }
   if (w.train_ids.empty() || w.validation_ids.empty()) throw InputError(data.source, 0, "no training or no validation windows");
-  w.train = MakeWindowTensors(data, w.train_ids, arch.history_steps, arch.future_steps);
+  const NeighbourGridOptions* grid = o.kind == ModelKind::kSocial ? &arch.neighbours : nullptr;
+  w.train = MakeWindowTensors(data, w.train_ids, arch.history_steps, arch.future_steps, grid);
   if (o.mirror_augmentation) AppendMirrorImages(w.train, arch.features);
-  w.validation = MakeWindowTensors(data, w.validation_ids, arch.history_steps, arch.future_steps);
+  w.validation = MakeWindowTensors(data, w.validation_ids, arch.history_steps, arch.future_steps, grid);
   return w;
 }
 
@@ -350,6 +379,7 @@ class Trainer {
     double loss = 0.0;
     ModelNetworks<float>& nets = model_.networks;
     if (nets.nio) loss = nets.nio->LossAndGradient(batch);
+    if (nets.social) loss = nets.social->LossAndGradient(batch);
     if (intention_ && stage_ == 0) loss = nets.classifier->LossAndGradient(batch);
     if (nets.trajectory && (!intention_ || stage_ == 1)) {
       if (intention_) batch.condition = OneHot(batch.labels);  // teacher forcing: the decoder learns from the true manoeuvre
@@ -486,6 +516,7 @@ PredictionModel TrainModel(const Dataset& data, const TrainOptions& o, const Pro
   if (model.networks.nio) model.networks.nio->Initialize(init_rng);
   if (model.networks.classifier) model.networks.classifier->Initialize(init_rng);
   if (model.networks.trajectory) model.networks.trajectory->Initialize(init_rng);
+  if (model.networks.social) model.networks.social->Initialize(init_rng);
 
   Trainer trainer(o, model, windows, progress, start);
   trainer.Run();

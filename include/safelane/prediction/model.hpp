@@ -9,14 +9,15 @@
 #include <vector>
 
 #include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/neighbour_grid.hpp"
 #include "safelane/prediction/networks.hpp"
 #include "safelane/core/fields.hpp"
 
 namespace safelane {
 
-enum class ModelKind { kNio, kLstm, kIntention };
+enum class ModelKind { kNio, kLstm, kIntention, kSocial };
 std::string ToString(ModelKind k);
-ModelKind ModelKindFromString(const std::string& s);  ///< "nio", "lstm", "intention"
+ModelKind ModelKindFromString(const std::string& s);  ///< "nio", "lstm", "intention", "social"
 
 struct ArchitectureOptions {
   int features = kFeatureCount;
@@ -28,6 +29,11 @@ struct ArchitectureOptions {
   int encoder_hidden = 48;      ///< project choice (CS-LSTM: 64), sized to train in minutes on 2 cores
   int decoder_hidden = 48;      ///< project choice (CS-LSTM: 128)
   int classifier_hidden = 32;   ///< project choice
+  /// social: units of the LSTM shared by the neighbour slots (project choice: 4 inputs per step,
+  /// a third of the own encoder), and the slots' ranges (NeighbourGridOptions). Written to and
+  /// read from the file for kind social only.
+  int neighbour_hidden = 16;
+  NeighbourGridOptions neighbours;
   void Validate(const std::string& prefix = "architecture") const;
 
   /// Every field by name, once (safelane/core/fields.hpp): configuration files are read and
@@ -43,6 +49,9 @@ struct ArchitectureOptions {
     v("encoder_hidden", s.encoder_hidden);
     v("decoder_hidden", s.decoder_hidden);
     v("classifier_hidden", s.classifier_hidden);
+    v("neighbour_hidden", s.neighbour_hidden);
+    v("neighbour_ahead_m", s.neighbours.ahead_m);
+    v("neighbour_behind_m", s.neighbours.behind_m);
   }
 };
 
@@ -59,6 +68,7 @@ struct ModelNetworks {
   std::unique_ptr<NioNetwork<T>> nio;
   std::unique_ptr<EncoderDecoder<T>> trajectory;     ///< lstm and intention models
   std::unique_ptr<IntentionClassifier<T>> classifier;  ///< intention model
+  std::unique_ptr<SocialEncoderDecoder<T>> social;     ///< social model
 
   ModelNetworks() = default;
   ModelNetworks(ModelNetworks&&) noexcept = default;
@@ -69,6 +79,7 @@ struct ModelNetworks {
     nio = o.nio ? std::make_unique<NioNetwork<T>>(*o.nio) : nullptr;
     trajectory = o.trajectory ? std::make_unique<EncoderDecoder<T>>(*o.trajectory) : nullptr;
     classifier = o.classifier ? std::make_unique<IntentionClassifier<T>>(*o.classifier) : nullptr;
+    social = o.social ? std::make_unique<SocialEncoderDecoder<T>>(*o.social) : nullptr;
     return *this;
   }
   nn::ParameterList<T> Parameters() {
@@ -78,6 +89,8 @@ struct ModelNetworks {
       for (auto* q : classifier->Parameters()) p.push_back(q);
     if (trajectory)
       for (auto* q : trajectory->Parameters()) p.push_back(q);
+    if (social)
+      for (auto* q : social->Parameters()) p.push_back(q);
     return p;
   }
 };
@@ -96,6 +109,10 @@ ModelNetworks<T> MakeNetworks(ModelKind kind, const ArchitectureOptions& a) {
       n.classifier = std::make_unique<IntentionClassifier<T>>(a.features, a.classifier_hidden);
       n.trajectory = std::make_unique<EncoderDecoder<T>>(a.features, a.encoder_hidden, a.decoder_hidden,
                                                         IntentionClassifier<T>::kClasses, a.future_steps);
+      break;
+    case ModelKind::kSocial:
+      n.social = std::make_unique<SocialEncoderDecoder<T>>(a.features, kNeighbourFeatureCount, kNeighbourSlots, a.encoder_hidden,
+                                                          a.neighbour_hidden, a.decoder_hidden, a.future_steps);
       break;
   }
   return n;

@@ -7,6 +7,9 @@
 //    condition vector, the intention probabilities) is fed at every step to an LSTM decoder
 //    whose hidden states a linear layer maps to the 2-D position of that future step.
 //  - IntentionClassifier: LSTM over the history, linear layer, softmax over keep/left/right.
+//  - SocialEncoderDecoder: the EncoderDecoder with a neighbour context: one LSTM shared by the
+//    neighbour slots encodes each slot's history, a masked mean pools the slots, and the
+//    decoder takes [own encoding; pooled neighbours] (below).
 // The trajectory networks output the normalised residual of each future position from the
 // constant-velocity extrapolation of the present state (x_1, y_1, x_2, y_2, ...).
 #include <cmath>
@@ -25,6 +28,9 @@ struct Batch {
   std::vector<nn::Matrix<T>> history;  ///< history_steps matrices of features x B (normalised)
   nn::Matrix<T> target;                ///< 2 future_steps x B normalised residuals
   nn::Matrix<T> condition;             ///< condition_size x B (the intention decoder's input), else empty
+  /// The social model's neighbour slots: history_steps matrices of slot features x (slots B),
+  /// slot s of sample j in column s B + j; row 0 is the presence mask (neighbour_grid.hpp).
+  std::vector<nn::Matrix<T>> neighbours;
   std::vector<int> labels;             ///< 0 keep, 1 left, 2 right (classifier)
   std::vector<double> class_weights = {1.0, 1.0, 1.0};
   Eigen::Index size() const { return history.empty() ? 0 : history[0].cols(); }
@@ -190,6 +196,149 @@ class EncoderDecoder {
  private:
   int condition_, future_;
   nn::Lstm<T> encoder_, decoder_;
+  nn::Dense<T> out_;
+};
+
+/// The social model: an own-history LSTM encoder (the lstm model's) and a neighbour encoder, one
+/// LSTM shared by all slots (the same weights for the leader and, say, the left follower: the
+/// slot's relative position is in its features), over each slot's features per step with the
+/// masked steps' inputs zeroed (x_t * m_t, m_t the slot's presence at step t). Pooling: the
+/// masked mean of the slots' last hidden states, weights m_s / max(1, sum_s m_s) with m_s the
+/// presence at the present, so a scene without neighbours pools to exactly zero and an empty
+/// slot contributes nothing whatever its other features hold. Project choice over attention:
+/// at most six slots of a fixed meaning, little data in which several neighbours compete, and no
+/// extra parameters; the mean loses the number of neighbours, which the data rarely has above
+/// two or three. The decoder (an LSTM with the same input at every step) and the linear output
+/// are the lstm model's, with the context [h_own; pooled] of He + Hn rows.
+template <typename T>
+class SocialEncoderDecoder {
+ public:
+  SocialEncoderDecoder(int features, int slot_features, int slots, int encoder_hidden, int neighbour_hidden,
+                       int decoder_hidden, int future_steps)
+      : slot_features_(slot_features), slots_(slots), future_(future_steps),
+        encoder_(features, encoder_hidden, "social.encoder"),
+        neighbour_(slot_features, neighbour_hidden, "social.neighbour"),
+        decoder_(encoder_hidden + neighbour_hidden, decoder_hidden, "social.decoder"),
+        out_(decoder_hidden, 2, nn::Activation::kLinear, "social.output") {
+    if (slots < 1 || slot_features < 2) throw std::invalid_argument("social network: at least one slot of presence and one feature");
+  }
+  void Initialize(std::mt19937_64& rng) {
+    encoder_.Initialize(rng);
+    neighbour_.Initialize(rng);
+    decoder_.Initialize(rng);
+    out_.Initialize(rng);
+  }
+  int slots() const { return slots_; }
+
+  struct Cache {
+    typename nn::Lstm<T>::Cache enc, nb, dec;
+    typename nn::Dense<T>::Cache out;
+    nn::Matrix<T> weights;  ///< pooling weights, slots x B
+  };
+
+  nn::Matrix<T> Forward(const Batch<T>& b, Cache& k) const {
+    const Eigen::Index B = b.size();
+    const nn::Matrix<T> none;
+    encoder_.Forward(b.history, none, none, k.enc);
+    neighbour_.Forward(MaskedSlotInputs(b), none, none, k.nb);
+    k.weights = PoolingWeights(b);
+    decoder_.ForwardConstantInput(Context(k.enc.h.back(), k.nb.h.back(), k.weights, B), future_, k.dec);
+    const int Hd = decoder_.hidden_size();
+    nn::Matrix<T> hs(Hd, future_ * B);
+    for (int t = 0; t < future_; ++t) hs.middleCols(t * B, B) = k.dec.h[t + 1];
+    out_.Forward(hs, k.out);
+    nn::Matrix<T> y(2 * future_, B);
+    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = k.out.y.middleCols(t * B, B);
+    return y;
+  }
+  /// The same as Forward through the layers' inference path (nn::Lstm::Infer).
+  nn::Matrix<T> Predict(const Batch<T>& b) const {
+    const Eigen::Index B = b.size();
+    const int steps = static_cast<int>(b.history.size());
+    const nn::Matrix<T> enc = encoder_.Infer(StackSteps(b.history), steps, false);
+    const std::vector<nn::Matrix<T>> xs = MaskedSlotInputs(b);
+    const nn::Matrix<T> nb = neighbour_.Infer(StackSteps(xs), static_cast<int>(xs.size()), false);
+    const nn::Matrix<T> ctx = Context(enc.rightCols(B), nb.rightCols(slots_ * B), PoolingWeights(b), B);
+    nn::Matrix<T> z;
+    out_.Forward(decoder_.Infer(ctx, future_, true), z);
+    nn::Matrix<T> y(2 * future_, B);
+    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = z.middleCols(t * B, B);
+    return y;
+  }
+  void Backward(const Cache& k, const nn::Matrix<T>& dy) {
+    const Eigen::Index B = dy.cols();
+    nn::Matrix<T> dout(2, future_ * B);
+    for (int t = 0; t < future_; ++t) dout.middleCols(t * B, B) = dy.middleRows(2 * t, 2);
+    const nn::Matrix<T> dhs = out_.Backward(k.out, dout);
+    std::vector<nn::Matrix<T>> dh(future_);
+    for (int t = 0; t < future_; ++t) dh[t] = dhs.middleCols(t * B, B);
+    std::vector<nn::Matrix<T>> dinputs;
+    decoder_.Backward(k.dec, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
+    const nn::Matrix<T>& dctx = dinputs[0];
+    const int He = encoder_.hidden_size(), Hn = neighbour_.hidden_size();
+    std::vector<nn::Matrix<T>> denc(k.enc.steps());
+    denc.back() = dctx.topRows(He);
+    encoder_.Backward(k.enc, denc, nn::Matrix<T>(), nullptr, nullptr, nullptr);
+    // pooled_j = sum_s w_sj e_sj: dL/de_sj = w_sj dL/dpooled_j.
+    nn::Matrix<T> de(Hn, slots_ * B);
+    for (int s = 0; s < slots_; ++s)
+      de.middleCols(s * B, B) = (dctx.bottomRows(Hn).array().rowwise() * k.weights.row(s).array()).matrix();
+    std::vector<nn::Matrix<T>> dnb(k.nb.steps());
+    dnb.back() = de;
+    neighbour_.Backward(k.nb, dnb, nn::Matrix<T>(), nullptr, nullptr, nullptr);
+  }
+  double LossAndGradient(const Batch<T>& b) {
+    Cache k;
+    const nn::Matrix<T> y = Forward(b, k);
+    nn::Matrix<T> dy;
+    const double loss = MeanSquaredError(y, b.target, &dy);
+    Backward(k, dy);
+    return loss;
+  }
+  nn::ParameterList<T> Parameters() {
+    nn::ParameterList<T> p;
+    for (auto* q : encoder_.Parameters()) p.push_back(q);
+    for (auto* q : neighbour_.Parameters()) p.push_back(q);
+    for (auto* q : decoder_.Parameters()) p.push_back(q);
+    for (auto* q : out_.Parameters()) p.push_back(q);
+    return p;
+  }
+
+ private:
+  // Each step's slot features with the masked entries zeroed: x_t * m_t (row 0 is m_t).
+  std::vector<nn::Matrix<T>> MaskedSlotInputs(const Batch<T>& b) const {
+    const Eigen::Index B = b.size();
+    if (b.neighbours.size() != b.history.size()) throw std::invalid_argument("social network: neighbour steps differ from the history's");
+    std::vector<nn::Matrix<T>> xs(b.neighbours.size());
+    for (std::size_t t = 0; t < xs.size(); ++t) {
+      const nn::Matrix<T>& x = b.neighbours[t];
+      if (x.rows() != slot_features_ || x.cols() != slots_ * B) throw std::invalid_argument("social network: neighbour input has the wrong shape");
+      xs[t] = (x.array().rowwise() * (x.row(0).array() > T(0)).template cast<T>()).matrix();
+    }
+    return xs;
+  }
+  // w_sj = m_sj / max(1, sum_s m_sj), m_sj the presence of slot s of sample j at the present.
+  nn::Matrix<T> PoolingWeights(const Batch<T>& b) const {
+    const Eigen::Index B = b.size();
+    const nn::Matrix<T>& last = b.neighbours.back();
+    nn::Matrix<T> w(slots_, B);
+    for (int s = 0; s < slots_; ++s) w.row(s) = (last.row(0).segment(s * B, B).array() > T(0)).template cast<T>().matrix();
+    for (Eigen::Index j = 0; j < B; ++j) w.col(j) /= std::max(T(1), w.col(j).sum());
+    return w;
+  }
+  template <typename A, typename C>
+  nn::Matrix<T> Context(const A& h_own, const C& h_slots, const nn::Matrix<T>& w, Eigen::Index B) const {
+    const int He = encoder_.hidden_size(), Hn = neighbour_.hidden_size();
+    nn::Matrix<T> ctx(He + Hn, B);
+    ctx.topRows(He) = h_own;
+    ctx.bottomRows(Hn).setZero();
+    for (int s = 0; s < slots_; ++s)
+      ctx.bottomRows(Hn) += (h_slots.middleCols(s * B, B).array().rowwise() * w.row(s).array()).matrix();
+    return ctx;
+  }
+
+  int slot_features_, slots_, future_;
+  nn::Lstm<T> encoder_, neighbour_, decoder_;
   nn::Dense<T> out_;
 };
 

@@ -5,7 +5,9 @@
 //       "conventional MPC" prediction.
 //   ca: constant acceleration along the present heading, s(t) = v0 tau + a0 tau^2 / 2, held at
 //       standstill once a braking vehicle would stop (tau_stop = -v0 / a0).
-//   NetworkPredictor: a model file (nio, lstm or intention), see networks.hpp and model.hpp.
+//   NetworkPredictor: a model file (nio, lstm, intention or social), see networks.hpp and model.hpp;
+//       the social model also looks at each predicted vehicle's neighbours among the scene's others
+//       and its ego (neighbour_grid.hpp).
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +39,7 @@ class NetworkPredictor final : public Predictor {
   /// One batched network pass for all agents.
   std::vector<VehicleTrack> PredictAll(const PredictionScene& scene, const std::vector<double>& times_s) const override;
   bool has_intention() const override { return model_.kind == ModelKind::kIntention; }
+  bool uses_neighbours() const override { return model_.kind == ModelKind::kSocial; }
   std::vector<LaneChangeIntention> PredictIntentions(const PredictionScene& scene) const override;
 
   const PredictionModel& model() const { return model_; }

@@ -18,19 +18,27 @@ struct WindowTensors {
   Eigen::MatrixXf history;   ///< history_steps * features x N (raw features, step-major)
   Eigen::MatrixXf residual;  ///< 2 future_steps x N: future position - constant-velocity extrapolation [m]
   std::vector<int> labels;   ///< manoeuvre of each window
+  /// social model: history_steps * kNeighbourSlots * kNeighbourFeatureCount x N, the raw slot
+  /// features of each window (NeighbourFeatures' layout); empty for the other models.
+  Eigen::MatrixXf neighbours;
 };
-WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& windows, int history_steps, int future_steps);
+/// With `neighbours` given, also the slot features of every window among the other tracks of its
+/// frame (WindowNeighbourFeatures).
+WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& windows, int history_steps, int future_steps,
+                                const NeighbourGridOptions* neighbours = nullptr);
 
 /// Mirror augmentation: appends to `t` the mirror image (y -> -y) of every column: dy, the lane
 /// offset and the residuals' y negated, left and right swapped; the other features (speed,
 /// acceleration, the leader's) are unchanged by the mirror. Doubles the rarer direction of
-/// lane change with its physical counterpart. Feature layout of HistoryFeatures.
+/// lane change with its physical counterpart. Feature layout of HistoryFeatures. The slot
+/// features, when there are any, are mirrored too: relative y negated, left and right slots swapped.
 void AppendMirrorImages(WindowTensors& t, int features);
 
 /// Per-feature mean and standard deviation (std floored at 1e-3 for constant features) and the
 /// RMS of the residuals.
 Normalisation ComputeNormalisation(const WindowTensors& train, int features);
-/// Columns `cols` of the tensors as a normalised mini-batch.
+/// Columns `cols` of the tensors as a normalised mini-batch (with the neighbour slots, when the
+/// tensors have them, divided by kNeighbourInputScale).
 Batch<float> MakeBatch(const WindowTensors& t, const std::vector<int>& cols, const Normalisation& norm, int features);
 
 struct TrainOptions {
@@ -56,7 +64,8 @@ struct TrainOptions {
   template <typename Visitor, typename Self>
   static void VisitFields(Visitor& v, Self& s) {
     v.Enum("kind", s.kind,
-           FieldEnumNames<ModelKind>{{"lstm", ModelKind::kLstm}, {"nio", ModelKind::kNio}, {"intention", ModelKind::kIntention}});
+           FieldEnumNames<ModelKind>{{"lstm", ModelKind::kLstm}, {"nio", ModelKind::kNio}, {"intention", ModelKind::kIntention},
+                                     {"social", ModelKind::kSocial}});
     v("architecture", s.architecture);
     v("adam", s.adam);
     v("batch_size", s.batch_size);

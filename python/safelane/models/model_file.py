@@ -17,7 +17,10 @@ FORMAT = "safelane-prediction-model"
 FORMAT_VERSION = 1
 FNV_OFFSET = 1469598103934665603  # the project's offset basis (one digit short of FNV's; kept)
 FNV_PRIME = 1099511628211
-KINDS = ("nio", "lstm", "intention")
+KINDS = ("nio", "lstm", "intention", "social")
+# The social model's neighbour slots (include/safelane/prediction/neighbour_grid.hpp).
+NEIGHBOUR_SLOTS = 6
+NEIGHBOUR_FEATURES = 4  # presence, relative x, relative y, relative speed
 # The learned lane-change planner's kind (include/safelane/planning/lstm_lane_change_planner.hpp):
 # the same envelope, its own content (LoadLstmLaneChangePlanner).
 PLANNER_KIND = "lc-planner"
@@ -138,6 +141,12 @@ def parameter_layout(kind, architecture):
     if kind == "nio":
         d, h = a["nio_delays"], a["nio_hidden"]
         return [("nio.hidden.W", h, F * d), ("nio.hidden.b", h, 1), ("nio.output.W", 2 * N, h), ("nio.output.b", 2 * N, 1)]
+    if kind == "social":
+        he, hn, hd = a["encoder_hidden"], a["neighbour_hidden"], a["decoder_hidden"]
+        return [("social.encoder.W", 4 * he, he + F), ("social.encoder.b", 4 * he, 1),
+                ("social.neighbour.W", 4 * hn, hn + NEIGHBOUR_FEATURES), ("social.neighbour.b", 4 * hn, 1),
+                ("social.decoder.W", 4 * hd, hd + he + hn), ("social.decoder.b", 4 * hd, 1),
+                ("social.output.W", 2, hd), ("social.output.b", 2, 1)]
     blocks = []
     condition = 0
     if kind == "intention":
@@ -268,7 +277,15 @@ def validate_content(content, path="<content>"):
         raise ModelFileError(path, f"model file has an invalid architecture: architecture.features must be {len(FEATURE_NAMES)}")
     kind = _field(content, "kind", "content", path)
     if kind not in KINDS:
-        raise ModelFileError(path, f"model file has an invalid architecture: model kind: unknown '{kind}' (nio, lstm, intention)")
+        raise ModelFileError(path, f"model file has an invalid architecture: model kind: unknown '{kind}' (nio, lstm, intention, social)")
+    if kind == "social":  # ArchitectureOptions' neighbour fields, written for this kind only
+        hn = _field(arch, "neighbour_hidden", "architecture", path)
+        if not isinstance(hn, int) or isinstance(hn, bool) or not 1 <= hn <= 4096:
+            raise ModelFileError(path, f"model file has an invalid architecture: architecture.neighbour_hidden must be in 1..4096, got {hn!r}")
+        for key in ("neighbour_ahead_m", "neighbour_behind_m"):
+            v = _field(arch, key, "architecture", path)
+            if not _is_number(v) or not v > 0 or not math.isfinite(v):
+                raise ModelFileError(path, f"model file has an invalid architecture: architecture.{key} must be positive, got {v!r}")
     name = _field(content, "name", "content", path)
     if not isinstance(name, str):
         raise ModelFileError(path, "malformed model file: content.name must be a string")

@@ -1,0 +1,203 @@
+// The social network's gradients against central differences, its masking, deterministic
+// training for a seed, its model file and its use of the scene's neighbours.
+#include <catch2/catch.hpp>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <random>
+
+#include "safelane/prediction/neighbour_grid.hpp"
+#include "safelane/prediction/networks.hpp"
+#include "safelane/prediction/predictors.hpp"
+#include "safelane/prediction/training.hpp"
+#include "support/finite_difference.hpp"
+
+using namespace safelane;
+using M = nn::Matrix<double>;
+
+namespace {
+constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
+}  // namespace
+
+namespace {
+
+constexpr std::uint64_t kSeed = 20261221;
+// As for the other networks (test_nn.cpp): central differences in double err by ~1e-10
+// relatively, a missing term by O(1).
+constexpr double kGradientRelativeTolerance = 1e-4;
+
+M Random(Eigen::Index r, Eigen::Index c, std::mt19937_64& rng, double scale = 1.0) {
+  std::uniform_real_distribution<double> u(-scale, scale);
+  M m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = u(rng);
+  return m;
+}
+
+// A batch of B samples; slot s of sample j present (mask 1) at steps >= first[s, j].
+Batch<double> SocialBatch(std::mt19937_64& rng, int F, int steps, int future, int B) {
+  Batch<double> b;
+  for (int t = 0; t < steps; ++t) b.history.push_back(Random(F, B, rng));
+  b.target = Random(2 * future, B, rng);
+  std::uniform_int_distribution<int> first(0, steps);  // = steps: absent
+  std::vector<int> from(S * B);
+  for (int& v : from) v = first(rng);
+  for (int t = 0; t < steps; ++t) {
+    M x = Random(G, S * B, rng);
+    for (int c = 0; c < S * B; ++c) x(0, c) = t >= from[c] ? 1.0 : 0.0;
+    b.neighbours.push_back(x);
+  }
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("Social network: loss gradients match central differences", "[unit][prediction]") {
+  std::mt19937_64 rng(kSeed);
+  SocialEncoderDecoder<double> net(4, G, S, 5, 3, 6, 3);
+  net.Initialize(rng);
+  for (auto* p : net.Parameters()) p->value = Random(p->value.rows(), p->value.cols(), rng, 0.6);
+  const Batch<double> b = SocialBatch(rng, 4, 4, 3, 3);
+  nn::ZeroGradients(net.Parameters());
+  net.LossAndGradient(b);
+  std::vector<double*> slots;
+  std::vector<double> analytic;
+  for (auto* p : net.Parameters())
+    for (Eigen::Index i = 0; i < p->value.size(); ++i) {
+      slots.push_back(p->value.data() + i);
+      analytic.push_back(p->grad.data()[i]);
+    }
+  Eigen::VectorXd x(slots.size()), g = Eigen::Map<Eigen::VectorXd>(analytic.data(), analytic.size());
+  for (std::size_t i = 0; i < slots.size(); ++i) x(i) = *slots[i];
+  const Eigen::MatrixXd J = test::CentralDifferenceJacobian(
+      [&](const Eigen::VectorXd& z) {
+        for (std::size_t i = 0; i < slots.size(); ++i) *slots[i] = z(i);
+        SocialEncoderDecoder<double> copy = net;
+        Eigen::VectorXd v(1);
+        v(0) = copy.LossAndGradient(b);
+        return v;
+      },
+      x);
+  const Eigen::VectorXd numeric = J.row(0).transpose();
+  CHECK((g - numeric).norm() / std::max(g.norm(), numeric.norm()) <= kGradientRelativeTolerance);
+  // The neighbour encoder gets a gradient (the pooled context reaches the loss).
+  const auto params = net.Parameters();
+  REQUIRE(params[2]->name == "social.neighbour.W");
+  CHECK(params[2]->grad.norm() > 1e-3);
+  // The inference path gives the training forward pass.
+  SocialEncoderDecoder<double>::Cache k;
+  constexpr double kInferenceTolerance = 1e-12;  // only the summation order differs
+  CHECK((net.Forward(b, k) - net.Predict(b)).cwiseAbs().maxCoeff() <= kInferenceTolerance);
+}
+
+TEST_CASE("Social network: masked slots equal no neighbours at all", "[unit][prediction]") {
+  std::mt19937_64 rng(kSeed + 1);
+  SocialEncoderDecoder<double> net(4, G, S, 5, 3, 6, 3);
+  net.Initialize(rng);
+  for (auto* p : net.Parameters()) p->value = Random(p->value.rows(), p->value.cols(), rng, 0.6);
+  Batch<double> none = SocialBatch(rng, 4, 4, 3, 2);
+  Batch<double> masked = none;
+  for (auto& x : none.neighbours) x.setZero();  // what NeighbourFeatures writes without neighbours
+  for (auto& x : masked.neighbours) x.row(0).setZero();  // every slot filled with values, all masked
+  const M y_none = net.Predict(none);
+  CHECK((net.Predict(masked) - y_none).cwiseAbs().maxCoeff() == 0.0);
+  // A slot present only at the last steps: the values left in its masked earlier steps are
+  // ignored too (what the neighbour's history does not reach back to).
+  Batch<double> late_zero = masked, late_junk = masked;
+  for (std::size_t t = 0; t < masked.neighbours.size(); ++t) {
+    const bool observed = t + 2 >= masked.neighbours.size();
+    late_junk.neighbours[t].row(0).setConstant(observed ? 1.0 : 0.0);
+    late_zero.neighbours[t] = late_junk.neighbours[t];
+    if (!observed) late_zero.neighbours[t].bottomRows(G - 1).setZero();
+  }
+  CHECK((net.Predict(late_junk) - net.Predict(late_zero)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((net.Predict(late_zero) - y_none).cwiseAbs().maxCoeff() > 1e-3);
+  // Unmasked, the same values change the forecast.
+  Batch<double> present = masked;
+  for (auto& x : present.neighbours) x.row(0).setOnes();
+  CHECK((net.Predict(present) - y_none).cwiseAbs().maxCoeff() > 1e-3);
+}
+
+namespace {
+// Two lanes of simultaneous straight tracks (NGSIM format, 10 Hz, one scene): the followers of
+// each lane slow down towards their leader, so that the neighbours carry information.
+std::vector<NgsimTrack> TwoLaneTraffic() {
+  std::vector<NgsimTrack> tracks;
+  for (int i = 0; i < 12; ++i) {
+    NgsimTrack t;
+    t.vehicle_id = 10 + i;
+    const double y = i % 2 ? -5.3 : -1.8, speed = 10.0 + 0.5 * i;
+    for (long f = 0; f < 120; ++f) {
+      NgsimRecord r;
+      r.vehicle_id = t.vehicle_id;
+      r.frame = f;
+      r.global_time_ms = 1000000 + 100 * f;
+      r.x_m = 25.0 * i + speed * 0.1 * f - 0.002 * i * f * f * 0.01;
+      r.y_m = y;
+      r.speed_mps = speed - 0.0004 * i * f;
+      r.lane = i % 2 ? 2 : 1;
+      t.records.push_back(r);
+    }
+    tracks.push_back(t);
+  }
+  return tracks;
+}
+}  // namespace
+
+TEST_CASE("Social model: training is deterministic for a seed and the model file round-trips", "[unit][prediction]") {
+  ProtocolOptions protocol;
+  const Dataset d = BuildDataset(TwoLaneTraffic(), protocol, "two lanes");
+  // Every window of the scene has neighbours among the other tracks of its frame.
+  const FrameIndex index(d);
+  std::vector<float> f(16 * S * G);
+  const Window& w = d.windows.at(d.Select(-1, true, false).at(0));
+  WindowNeighbourFeatures(d, index, w.track, w.present, 16, NeighbourGridOptions{}, f.data());
+  int present = 0;
+  for (int s = 0; s < S; ++s) present += f[(15 * S + s) * G] == 1.0f;
+  CHECK(present >= 2);
+
+  TrainOptions o;
+  o.kind = ModelKind::kSocial;
+  o.architecture.encoder_hidden = 6;
+  o.architecture.decoder_hidden = 6;
+  o.architecture.neighbour_hidden = 4;
+  o.max_epochs = 2;
+  o.batch_size = 32;
+  o.train_stride = 3;
+  o.seed = 7;
+  const PredictionModel a = TrainModel(d, o), b = TrainModel(d, o);
+  auto pa = const_cast<PredictionModel&>(a).networks.Parameters(), pb = const_cast<PredictionModel&>(b).networks.Parameters();
+  REQUIRE(pa.size() == 8);
+  for (std::size_t k = 0; k < pa.size(); ++k) CHECK(pa[k]->value == pb[k]->value);
+  o.seed = 8;
+  const PredictionModel c = TrainModel(d, o);
+  CHECK(const_cast<PredictionModel&>(c).networks.Parameters()[0]->value != pa[0]->value);
+
+  const std::string path = "social-model-" + std::to_string(::getpid()) + ".json";
+  SaveModel(a, path);
+  const PredictionModel loaded = LoadModel(path);
+  std::remove(path.c_str());
+  CHECK(loaded.kind == ModelKind::kSocial);
+  CHECK(loaded.architecture.neighbour_hidden == 4);
+  CHECK(loaded.architecture.neighbours.ahead_m == 100.0);
+  // Through the Predictor interface: the window's scene with and without its neighbours differ.
+  const NetworkPredictor p(loaded);
+  CHECK(p.uses_neighbours());
+  PredictionScene alone, together;
+  alone.highway = together.highway = Highway(d.options.highway);
+  const auto history_of = [&](int track) {
+    AgentHistory h;
+    h.id = d.tracks[track].vehicle_id;
+    const int at = w.present - (d.tracks[track].frames[0] - d.tracks[w.track].frames[0]) / 2;
+    for (int k = std::max(0, at - 15); k <= at; ++k) h.samples.push_back(d.tracks[track].samples[k]);
+    return h;
+  };
+  alone.agents.push_back(history_of(w.track));
+  together = alone;
+  for (std::size_t t = 0; t < d.tracks.size(); ++t)
+    if (static_cast<int>(t) != w.track) together.agents.push_back(history_of(static_cast<int>(t)));
+  const std::vector<double> times = {1.0, 5.0};
+  const VehicleTrack ya = p.Predict(alone, 0, times), yt = p.Predict(together, 0, times);
+  CHECK(std::abs(ya.trajectory[1].x_m - yt.trajectory[1].x_m) + std::abs(ya.trajectory[1].y_m - yt.trajectory[1].y_m) > 1e-6);
+}
