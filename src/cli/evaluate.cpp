@@ -23,6 +23,7 @@ namespace {
 struct EvaluateOptions {
   std::string data, model, split = "test", json, shard, forecasts;
   bool quiet = false;
+  std::string subset = "all";
   ProtocolOptions protocol;  ///< --config's protocol section (for cv and ca; a network uses its own)
   std::shared_ptr<ConfigState> config;
 };
@@ -47,6 +48,7 @@ int RunEvaluate(const EvaluateOptions& o) {
   if (!shard.whole() && o.json.empty()) throw InvalidParameter("--shard", "needs --json FILE (the shard's partial result)");
   eo.shard_index = shard.index;
   eo.shard_count = shard.count;
+  eo.interacting_only = o.subset == "interacting";
   std::string forecasts;  // the --forecasts CSV, written after the evaluation succeeded
   if (!o.forecasts.empty()) {
     forecasts = WindowForecastCsvHeader(data.options.history_steps, data.options.future_steps);
@@ -65,7 +67,8 @@ int RunEvaluate(const EvaluateOptions& o) {
                                      {"model_source", o.model},
                                      {"data", o.data},
                                      {"tracks", data.tracks.size()},
-                                     {"settings", {{"split", o.split}}},
+                                     {"settings", o.subset == "all" ? nlohmann::json{{"split", o.split}}
+                                                                    : nlohmann::json{{"split", o.split}, {"subset", o.subset}}},
                                      {"horizons_s", eo.horizons_s},
                                      {"sample_period_s", data.options.sample_period_s()},
                                      {"config", {{"protocol", ConfigToJson(protocol)}}},
@@ -93,6 +96,11 @@ static const SubcommandRegistrar kEvaluate("evaluate", [](CLI::App& app, Runner&
   sub->add_option("--data", opts->data, "NGSIM data: a folder of the metric subset (its CSVs, or its root with tracks/) or an official export CSV")->required();
   sub->add_option("--model", opts->model, "cv, ca, a shipped model (lstm-ngsim, nio-ngsim, intention-ngsim) or a model file")->required();
   sub->add_option("--split", opts->split, "Split to evaluate")->check(CLI::IsMember({"test", "all", "train", "validation"}))->capture_default_str();
+  sub->add_option("--subset", opts->subset,
+                  "Trajectory windows: all, or interacting (another vehicle changes into the target's lane ahead of it "
+                  "within the horizon; docs/prediction.md)")
+      ->check(CLI::IsMember({"all", "interacting"}))
+      ->capture_default_str();
   sub->add_option("--json", opts->json, "Write the metrics as JSON to this file")->check(kWritableFile);
   sub->add_option("--shard", opts->shard,
                   "Evaluate shard I of N (tracks with vehicle id mod N == I); --json gets its partial sums for 'safelane merge'");

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -118,65 +119,104 @@ bool InShard(const Dataset& d, int track, const EvaluationOptions& o) {
 }
 
 // The trajectory errors of every window of the split and shard, predicted in batches of
-// o.batch_agents: squared error per horizon step, ADE and FDE sums.
+// o.batch_agents, or, for a predictor that looks at neighbours, in scenes of one frame each
+// with every vehicle observed at it: squared error per horizon step, ADE and FDE sums.
 void AccumulateTrajectoryErrors(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o,
                                 EvaluationSums& sums) {
   const int H = d.options.history_steps, N = d.options.future_steps;
   std::vector<double> times(N);
   for (int k = 0; k < N; ++k) times[k] = (k + 1) * d.options.sample_period_s();
+  std::unique_ptr<FrameIndex> index;
+  if (o.interacting_only || predictor.uses_neighbours()) index = std::make_unique<FrameIndex>(d);
   std::vector<int> windows;
   for (int w : d.Select(split, true, false))
-    if (InShard(d, d.windows[w].track, o)) windows.push_back(w);
+    if (InShard(d, d.windows[w].track, o) && (!o.interacting_only || InteractingWindow(d, *index, w, o.interacting_ahead_m)))
+      windows.push_back(w);
   sums.squared_error_m2.assign(N, 0.0);
   const Highway highway(d.options.highway);
-  for (std::size_t s = 0; s < windows.size(); s += o.batch_agents) {
-    PredictionScene scene;
-    scene.highway = highway;
-    const std::size_t e = std::min(windows.size(), s + o.batch_agents);
-    for (std::size_t i = s; i < e; ++i) {
-      const Window& w = d.windows[windows[i]];
-      scene.agents.push_back(WindowAgent(d.tracks[w.track], w.present, H));
+  std::vector<VehicleTrack> pred(windows.size());
+  if (!predictor.uses_neighbours()) {
+    for (std::size_t s = 0; s < windows.size(); s += o.batch_agents) {
+      PredictionScene scene;
+      scene.highway = highway;
+      const std::size_t e = std::min(windows.size(), s + o.batch_agents);
+      for (std::size_t i = s; i < e; ++i) {
+        const Window& w = d.windows[windows[i]];
+        scene.agents.push_back(WindowAgent(d.tracks[w.track], w.present, H));
+      }
+      std::vector<VehicleTrack> p = predictor.PredictAll(scene, times);
+      for (std::size_t i = s; i < e; ++i) pred[i] = std::move(p[i - s]);
     }
-    const std::vector<VehicleTrack> pred = predictor.PredictAll(scene, times);
-    for (std::size_t i = s; i < e; ++i) {
+  } else {
+    // Windows of one frame together (their order is kept for the sums below).
+    std::vector<std::size_t> order(windows.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const auto key = [&](std::size_t i) {
       const Window& w = d.windows[windows[i]];
       const ProcessedTrack& t = d.tracks[w.track];
-      const TrajectoryPoint& p0 = t.samples[w.present].state;
-      const Trajectory& tr = pred[i - s].trajectory;
-      const TrajectoryPoint& present = scene.agents[i - s].present().state;
-      double sum = 0;
+      return std::make_pair(t.scene, t.frames[w.present]);
+    };
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+    for (std::size_t s = 0; s < order.size();) {
+      std::size_t e = s;
+      while (e < order.size() && key(order[e]) == key(order[s])) ++e;
+      PredictionScene scene;
+      scene.highway = highway;
+      std::vector<int> in_scene;
+      for (std::size_t i = s; i < e; ++i) {
+        const Window& w = d.windows[windows[order[i]]];
+        scene.agents.push_back(WindowAgent(d.tracks[w.track], w.present, H));
+        in_scene.push_back(w.track);
+      }
+      const Window& w0 = d.windows[windows[order[s]]];
+      const auto range = index->At(w0.track, w0.present);
+      for (const FrameIndex::Entry* n = range.first; n != range.second; ++n)
+        if (std::find(in_scene.begin(), in_scene.end(), n->track) == in_scene.end())
+          scene.agents.push_back(WindowAgent(d.tracks[n->track], n->sample, H));
+      std::vector<VehicleTrack> p = predictor.PredictAll(scene, times);
+      for (std::size_t i = s; i < e; ++i) pred[order[i]] = std::move(p[i - s]);
+      s = e;
+    }
+  }
+  for (std::size_t i = 0; i < windows.size(); ++i) {
+    const Window& w = d.windows[windows[i]];
+    const ProcessedTrack& t = d.tracks[w.track];
+    const TrajectoryPoint& p0 = t.samples[w.present].state;
+    const Trajectory& tr = pred[i].trajectory;
+    const AgentHistory history = WindowAgent(t, w.present, H);
+    const TrajectoryPoint& present = history.present().state;
+    double sum = 0;
+    for (int k = 0; k < N; ++k) {
+      const TrajectoryPoint& truth = t.samples[w.present + 1 + k].state;
+      const double ex = tr[k].x_m - (truth.x_m - p0.x_m + present.x_m);
+      const double ey = tr[k].y_m - (truth.y_m - p0.y_m + present.y_m);
+      const double e2 = ex * ex + ey * ey;
+      sums.squared_error_m2[k] += e2;
+      sum += std::sqrt(e2);
+      if (k == N - 1) sums.fde_sum_m += std::sqrt(e2);
+    }
+    sums.ade_sum_m += sum / N;
+    if (o.on_window) {
+      WindowForecast f;
+      f.vehicle_id = t.vehicle_id;
+      f.frame = t.frames[w.present];
+      f.split = t.split;
+      f.present = present;
+      // The features the network predictors compute from this history (ResampleHistory keeps
+      // samples that lie on the grid as they are).
+      const std::vector<HistorySample> h = ResampleHistory(history, H, d.options.sample_period_s());
+      f.features.resize(static_cast<std::size_t>(H) * kFeatureCount);
+      HistoryFeatures(h.data(), H, highway, f.features.data());
+      f.truth_m.resize(2 * N);
+      f.forecast_m.resize(2 * N);
       for (int k = 0; k < N; ++k) {
         const TrajectoryPoint& truth = t.samples[w.present + 1 + k].state;
-        const double ex = tr[k].x_m - (truth.x_m - p0.x_m + present.x_m);
-        const double ey = tr[k].y_m - (truth.y_m - p0.y_m + present.y_m);
-        const double e2 = ex * ex + ey * ey;
-        sums.squared_error_m2[k] += e2;
-        sum += std::sqrt(e2);
-        if (k == N - 1) sums.fde_sum_m += std::sqrt(e2);
+        f.truth_m[2 * k] = truth.x_m - p0.x_m;
+        f.truth_m[2 * k + 1] = truth.y_m - p0.y_m;
+        f.forecast_m[2 * k] = tr[k].x_m - present.x_m;
+        f.forecast_m[2 * k + 1] = tr[k].y_m - present.y_m;
       }
-      sums.ade_sum_m += sum / N;
-      if (o.on_window) {
-        WindowForecast f;
-        f.vehicle_id = t.vehicle_id;
-        f.frame = t.frames[w.present];
-        f.split = t.split;
-        f.present = present;
-        // The features the network predictors compute from this history (ResampleHistory keeps
-        // samples that lie on the grid as they are).
-        const std::vector<HistorySample> h = ResampleHistory(scene.agents[i - s], H, d.options.sample_period_s());
-        f.features.resize(static_cast<std::size_t>(H) * kFeatureCount);
-        HistoryFeatures(h.data(), H, highway, f.features.data());
-        f.truth_m.resize(2 * N);
-        f.forecast_m.resize(2 * N);
-        for (int k = 0; k < N; ++k) {
-          const TrajectoryPoint& truth = t.samples[w.present + 1 + k].state;
-          f.truth_m[2 * k] = truth.x_m - p0.x_m;
-          f.truth_m[2 * k + 1] = truth.y_m - p0.y_m;
-          f.forecast_m[2 * k] = tr[k].x_m - present.x_m;
-          f.forecast_m[2 * k + 1] = tr[k].y_m - present.y_m;
-        }
-        o.on_window(f);
-      }
+      o.on_window(f);
     }
   }
   sums.samples = static_cast<long>(windows.size());
@@ -236,6 +276,31 @@ void AccumulateIntentionCounts(const Predictor& predictor, const Dataset& d, int
 }
 
 }  // namespace
+
+bool InteractingWindow(const Dataset& d, const FrameIndex& index, int window, double ahead_m) {
+  const Window& w = d.windows.at(window);
+  const ProcessedTrack& t = d.tracks[w.track];
+  const double period = d.options.sample_period_s(), t0 = t.samples[w.present].state.t_s;
+  const double horizon = d.options.future_steps * period;
+  const Highway highway(d.options.highway);
+  const auto range = index.At(w.track, w.present);
+  for (const FrameIndex::Entry* n = range.first; n != range.second; ++n) {
+    if (n->track == w.track) continue;
+    const ProcessedTrack& o = d.tracks[n->track];
+    for (const LaneChange& c : o.changes) {
+      if (!(c.time_s > t0 + 1e-9 && c.time_s <= t0 + horizon + 1e-9)) continue;
+      const int k = static_cast<int>(std::ceil((c.time_s - t0) / period - 1e-9));  // first sample at or after the crossing
+      const std::size_t ti = static_cast<std::size_t>(w.present + k), oi = static_cast<std::size_t>(n->sample + k);
+      if (ti >= t.samples.size() || oi >= o.samples.size()) continue;
+      const TrajectoryPoint& a = t.samples[ti].state;
+      const TrajectoryPoint& b = o.samples[oi].state;
+      const int lane = highway.LaneAt(a.y_m);
+      const double dx = b.x_m - a.x_m;
+      if (lane != 0 && highway.LaneAt(b.y_m) == lane && dx > 0.0 && dx <= ahead_m) return true;
+    }
+  }
+  return false;
+}
 
 EvaluationResult Evaluate(const Predictor& predictor, const Dataset& d, int split, const EvaluationOptions& o) {
   const auto start = std::chrono::steady_clock::now();

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "safelane/prediction/neighbour_grid.hpp"
+#include "safelane/prediction/evaluation.hpp"
 #include "safelane/prediction/networks.hpp"
 #include "safelane/prediction/predictors.hpp"
 #include "safelane/prediction/training.hpp"
@@ -200,4 +201,43 @@ TEST_CASE("Social model: training is deterministic for a seed and the model file
   const std::vector<double> times = {1.0, 5.0};
   const VehicleTrack ya = p.Predict(alone, 0, times), yt = p.Predict(together, 0, times);
   CHECK(std::abs(ya.trajectory[1].x_m - yt.trajectory[1].x_m) + std::abs(ya.trajectory[1].y_m - yt.trajectory[1].y_m) > 1e-6);
+}
+
+TEST_CASE("Interacting windows: a lane change into the target's lane ahead of it within the horizon", "[unit][prediction]") {
+  // The target in NGSIM lane 2 at 15 m/s; another vehicle at the same speed, `dx` ahead, moves
+  // from lane 1 into lane 2 at frame 60 (t = 6 s) and stays there.
+  const auto make = [](double dx) {
+    std::vector<NgsimTrack> tracks(2);
+    for (int v = 0; v < 2; ++v) {
+      tracks[v].vehicle_id = 1 + v;
+      for (long f = 0; f < 120; ++f) {
+        NgsimRecord r;
+        r.vehicle_id = 1 + v;
+        r.frame = f;
+        r.global_time_ms = 5000000 + 100 * f;
+        r.x_m = (v ? dx : 0.0) + 1.5 * f;
+        r.speed_mps = 15.0;
+        r.lane = v == 1 && f < 60 ? 1 : 2;
+        r.y_m = r.lane == 1 ? -1.8 : -5.3;
+        tracks[v].records.push_back(r);
+      }
+    }
+    return BuildDataset(tracks, ProtocolOptions{}, "cut-in");
+  };
+  for (double dx : {20.0, -20.0, 150.0}) {
+    const Dataset d = make(dx);
+    REQUIRE(d.tracks.at(1).changes.size() == 1);
+    const FrameIndex index(d);
+    int interacting = 0, windows = 0;
+    for (int w : d.Select(-1, true, false)) {
+      if (d.windows[w].track != 0) continue;
+      ++windows;
+      const double t0 = d.tracks[0].samples[d.windows[w].present].state.t_s;
+      const bool expected = dx > 0 && dx <= 100.0 && t0 < 6.0 - 1e-9;  // the crossing at 6 s within (t0, t0 + 5]
+      CHECK(InteractingWindow(d, index, w, 100.0) == expected);
+      interacting += InteractingWindow(d, index, w, 100.0);
+    }
+    CHECK(windows > 10);
+    if (dx == 20.0) CHECK(interacting > 5);
+  }
 }

@@ -8,11 +8,17 @@
 //    change, the last 5 Hz sample at or before (crossing time - L), plus every lane-keeping
 //    sample with no crossing within keep_margin_s before or after it; predicted class =
 //    the most probable of keep/left/right; accuracy, precision and recall of left and right.
+//  - the interacting subset (EvaluationOptions::interacting_only, InteractingWindow below): the
+//    trajectory windows in which another vehicle changes lanes into the target's lane ahead of it
+//    within the forecast horizon.
+// A predictor that uses_neighbours() is given scenes of one frame each (the windows of that
+// frame and every other vehicle of the data observed at it), the others batches of windows.
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/neighbour_grid.hpp"
 #include "safelane/prediction/predictor.hpp"
 
 namespace safelane {
@@ -40,6 +46,11 @@ struct EvaluationOptions {
   /// (every window and lane change of a track stays in one shard). 0 of 1 = everything.
   int shard_index = 0;
   int shard_count = 1;
+  /// Only the interacting windows (InteractingWindow) count in the trajectory metrics.
+  bool interacting_only = false;
+  /// How far ahead a vehicle changing into the target's lane counts (InteractingWindow): the
+  /// neighbour grid's leader range by default.
+  double interacting_ahead_m = NeighbourGridOptions{}.ahead_m;
   /// When set, called for every trajectory window the metrics use, in their order (the
   /// `evaluate --forecasts` export).
   std::function<void(const WindowForecast&)> on_window;
@@ -81,6 +92,14 @@ struct EvaluationResult {
   double seconds = 0;  ///< wall time of the evaluation
   EvaluationSums sums; ///< what the metrics were computed from (for merging shards)
 };
+
+/// Whether window `window` (with a full future) is interacting: some other track observed at
+/// the window's present frame (FrameIndex) has a lane change (ProcessedTrack::changes, the
+/// protocol's dwell rule) whose first frame in the new lane lies within (present, present +
+/// future_steps periods], and at the first 5 Hz sample at or after that frame the changer is in
+/// the target's lane (Highway::LaneAt of both lateral positions, protocol.highway) with
+/// 0 < x_changer - x_target <= ahead_m. A changer whose track ends before that sample does not count.
+bool InteractingWindow(const Dataset& data, const FrameIndex& index, int window, double ahead_m);
 
 /// split: 0 train, 1 validation, 2 test, -1 all.
 EvaluationResult Evaluate(const Predictor& predictor, const Dataset& data, int split, const EvaluationOptions& options = {});
