@@ -32,8 +32,12 @@ MpcController::PredictorFactory Fixed(std::shared_ptr<const Predictor> p) {
   return [p](const EgoObservation&) { return p; };
 }
 
-// The model of a built-in network variant: "lstm" with models "sim" -> lstm-sim.
-std::string NetworkModelName(const std::string& variant, const ComparisonOptions& o) { return variant + "-" + o.models; }
+// The model of a built-in network variant: "lstm" with models "sim" -> lstm-sim. The
+// interaction-aware "social" is trained on the simulation only (the NGSIM subset holds too few
+// neighbours, docs/prediction.md): social-sim whatever the model set.
+std::string NetworkModelName(const std::string& variant, const ComparisonOptions& o) {
+  return variant == "social" ? "social-sim" : variant + "-" + o.models;
+}
 
 struct Registry {
   std::mutex mutex;
@@ -46,6 +50,10 @@ struct Registry {
                             return Fixed(MakePredictor(NetworkModelName(name, o)));
                           }});
     }
+    // Not one of BuiltinVariantNames ("all"): the comparisons' default set is unchanged.
+    variants.push_back({"social", VariantKind::kNetwork, [](const ComparisonOptions& o) {
+                          return Fixed(MakePredictor(NetworkModelName("social", o)));
+                        }});
     variants.push_back({"cv", VariantKind::kConstantVelocity,
                         [](const ComparisonOptions&) { return Fixed(MakePredictor("cv")); }});
     variants.push_back({"oracle", VariantKind::kOracle, [](const ComparisonOptions& options) -> MpcController::PredictorFactory {

@@ -119,6 +119,7 @@ std::vector<VehicleTrack> MpcController::Predict(const EgoObservation& obs, cons
   PredictionScene near;
   near.time_s = obs.scene->time_s;
   near.highway = obs.scene->highway;
+  near.ego = obs.scene->ego;  // a neighbour of the others for the social model
   for (const AgentHistory& a : obs.scene->agents)
     if (!a.samples.empty() && std::abs(a.present().state.x_m - obs.ego.x_m) <= options_.obstacle_range_m)
       near.agents.push_back(a);

@@ -78,6 +78,26 @@ void Observer::Observe(const TrafficWorld& world) {
     next.emplace(a.id, std::move(h));
   }
   histories_ = std::move(next);  // vehicles out of range are forgotten
+  if (world.ego()) {  // the ego's own history, exact (it knows its own state): a neighbour for the social model
+    HistorySample now;
+    now.state = world.ego()->Point(t);
+    if (ego_.samples.empty() && first && options_.backfill_at_start) {
+      for (int j = options_.history_length - 1; j >= 1; --j) {
+        HistorySample past = now;
+        const double dt = j * options_.sample_period_s;
+        past.state.t_s = t - dt;
+        past.state.x_m -= now.state.speed_mps * std::cos(now.state.heading_rad) * dt;
+        past.state.y_m -= now.state.speed_mps * std::sin(now.state.heading_rad) * dt;
+        past.state.accel_mps2 = 0.0;
+        ego_.samples.push_back(past);
+      }
+    }
+    ego_.id = 0;
+    ego_.geometry = world.ego()->geometry;
+    ego_.samples.push_back(now);
+    if (static_cast<int>(ego_.samples.size()) > options_.history_length)
+      ego_.samples.erase(ego_.samples.begin(), ego_.samples.end() - options_.history_length);
+  }
 }
 
 PredictionScene Observer::Scene(const TrafficWorld& world) const {
@@ -86,6 +106,7 @@ PredictionScene Observer::Scene(const TrafficWorld& world) const {
   scene.highway = world.highway();
   scene.agents.reserve(histories_.size());
   for (const auto& kv : histories_) scene.agents.push_back(kv.second);
+  if (!ego_.samples.empty()) scene.ego = ego_;
   return scene;
 }
 

@@ -55,7 +55,8 @@ class Observer {
   /// Call after every world step (and once at the start): records a sample of every vehicle in
   /// range when world.time_s() is on the sampling grid (k * sample_period_s).
   void Observe(const TrafficWorld& world);
-  /// The vehicles currently in range with their histories, ordered by id; the ego is not among them.
+  /// The vehicles currently in range with their histories, ordered by id; the ego is not among
+  /// them: its own history (exact, id 0) is scene.ego, which only the social model uses.
   PredictionScene Scene(const TrafficWorld& world) const;
   const ObserverOptions& options() const { return options_; }
   /// Last time a sample was taken (NaN before the first).
@@ -66,6 +67,7 @@ class Observer {
   ObserverOptions options_;
   SimRandom rng_;
   std::map<int, AgentHistory> histories_;
+  AgentHistory ego_;
   bool started_ = false;
   double last_sample_s_;
 };
