@@ -50,10 +50,6 @@ struct Registry {
                             return Fixed(MakePredictor(NetworkModelName(name, o)));
                           }});
     }
-    // Not one of BuiltinVariantNames ("all"): the comparisons' default set is unchanged.
-    variants.push_back({"social", VariantKind::kNetwork, [](const ComparisonOptions& o) {
-                          return Fixed(MakePredictor(NetworkModelName("social", o)));
-                        }});
     variants.push_back({"cv", VariantKind::kConstantVelocity,
                         [](const ComparisonOptions&) { return Fixed(MakePredictor("cv")); }});
     variants.push_back({"oracle", VariantKind::kOracle, [](const ComparisonOptions& options) -> MpcController::PredictorFactory {
@@ -62,6 +58,10 @@ struct Registry {
                             if (!obs.world) throw std::invalid_argument("the oracle variant needs the episode's world");
                             return std::make_shared<OraclePredictor>(obs.world, oracle);
                           };
+                        }});
+    // After the built-ins, not one of BuiltinVariantNames ("all"): the comparisons' default set is unchanged.
+    variants.push_back({"social", VariantKind::kNetwork, [](const ComparisonOptions& o) {
+                          return Fixed(MakePredictor(NetworkModelName("social", o)));
                         }});
   }
 };

@@ -50,8 +50,7 @@ struct ArchitectureOptions {
     v("decoder_hidden", s.decoder_hidden);
     v("classifier_hidden", s.classifier_hidden);
     v("neighbour_hidden", s.neighbour_hidden);
-    v("neighbour_ahead_m", s.neighbours.ahead_m);
-    v("neighbour_behind_m", s.neighbours.behind_m);
+    v("neighbours", s.neighbours);
   }
 };
 

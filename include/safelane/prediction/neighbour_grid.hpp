@@ -53,6 +53,13 @@ struct NeighbourGridOptions {
   double ahead_m = 100.0;  ///< leaders: 0 < dx <= ahead_m
   double behind_m = 50.0;  ///< followers: -behind_m <= dx <= 0
   void Validate(const std::string& prefix = "neighbours") const;
+
+  /// Every field by name, once (safelane/core/fields.hpp).
+  template <typename Visitor, typename Self>
+  static void VisitFields(Visitor& v, Self& s) {
+    v("ahead_m", s.ahead_m);
+    v("behind_m", s.behind_m);
+  }
 };
 
 /// A possible neighbour: its sample at the target's present and how many steps of the target's
