@@ -36,6 +36,7 @@ struct TrainCliOptions {
   bool resume = false, quiet = false, no_test = false;
   LstmPlannerTrainOptions planner;  ///< --model lc-planner
   std::string safety_timing = ToString(LaneChangeSafetyPenalty{}.timing);
+  std::string neighbour_pooling;  ///< --neighbour-pooling; empty: the configuration's (default concat)
   /// Options given on the command line (lc-planner: the others keep the planner's defaults).
   bool epochs_given = false, patience_given = false, batch_given = false, lr_given = false, clip_given = false;
   std::string command;
@@ -118,6 +119,8 @@ int RunTrain(TrainCliOptions o) {
   if (o.config) o.config->Check();
   TrainOptions t = o.train;
   t.kind = ModelKindFromString(o.kind);
+  for (const auto& [name, value] : NeighbourPoolingNames())
+    if (o.neighbour_pooling == name) t.architecture.neighbour_pooling = value;
   t.seed = o.seed;
   t.resume = o.resume;
   t.checkpoint_path = o.checkpoint.empty() ? o.out + ".checkpoint" : o.checkpoint;
@@ -202,6 +205,11 @@ static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) 
   sub->add_option("--nio-delays", o->train.architecture.nio_delays, "NIO tapped delay line length")->capture_default_str();
   sub->add_option("--nio-hidden", o->train.architecture.nio_hidden, "NIO hidden tanh units")->capture_default_str();
   sub->add_option("--class-weight-power", o->train.class_weight_power, "Intention class weights (N/(3 N_c))^p")->capture_default_str();
+  sub->add_option("--interacting-weight", o->train.interacting_weight,
+                  "Loss weight of the training windows in which a neighbour cuts in ahead (evaluate --subset interacting), the others' 1")
+      ->capture_default_str();
+  sub->add_option("--neighbour-pooling", o->neighbour_pooling, "social: the slots kept apart (concat) or their masked mean")
+      ->check(CLI::IsMember({"concat", "mean"}));
   sub->add_flag("--mirror", o->train.mirror_augmentation, "Also train on the mirror image (y -> -y, left <-> right) of every training window");
   sub->add_option("--intention-horizon", o->intention_horizon_s, "Label left/right when the crossing is at most this far ahead [s]")->capture_default_str();
   sub->add_option("--planner-hidden", o->planner.architecture.hidden, "lc-planner: LSTM units")->capture_default_str();

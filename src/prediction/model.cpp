@@ -184,6 +184,9 @@ json ArchitectureToJson(const ArchitectureOptions& a, ModelKind kind) {
     j["neighbour_ahead_m"] = a.neighbours.ahead_m;
     j["neighbour_behind_m"] = a.neighbours.behind_m;
     j["neighbour_slots"] = std::vector<std::string>(NeighbourSlotNames().begin(), NeighbourSlotNames().end());
+    j["neighbour_features"] = std::vector<std::string>(NeighbourFeatureNames().begin(), NeighbourFeatureNames().end());
+    for (const auto& [name, value] : NeighbourPoolingNames())
+      if (value == a.neighbour_pooling) j["neighbour_pooling"] = name;
   }
   return j;
 }
@@ -203,6 +206,19 @@ ArchitectureOptions ArchitectureFromJson(const json& j) {
     a.neighbour_hidden = IntField(j, "neighbour_hidden", INT_MIN, INT_MAX);  // range checked by Validate
     a.neighbours.ahead_m = j.at("neighbour_ahead_m");
     a.neighbours.behind_m = j.at("neighbour_behind_m");
+    // The slot layout is this build's (neighbour_grid.hpp): a file of another layout (e.g. the
+    // four features before 2026-12-21's lateral speed and lane offset) cannot be fed correctly.
+    const auto names = [&](const char* key, const auto& expected) {
+      const std::vector<std::string> got = j.at(key).get<std::vector<std::string>>(), want(expected.begin(), expected.end());
+      if (got != want) throw InvalidParameter(std::string("architecture.") + key, "must be " + json(want).dump() + ", got " + json(got).dump());
+    };
+    names("neighbour_slots", NeighbourSlotNames());
+    names("neighbour_features", NeighbourFeatureNames());
+    const std::string pooling = j.at("neighbour_pooling");
+    bool known = false;
+    for (const auto& [name, value] : NeighbourPoolingNames())
+      if (pooling == name) a.neighbour_pooling = value, known = true;
+    if (!known) throw InvalidParameter("architecture.neighbour_pooling", "must be concat or mean, got '" + pooling + "'");
   }
   return a;
 }

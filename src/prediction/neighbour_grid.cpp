@@ -21,6 +21,7 @@ void NeighbourFeatures(const HistorySample* target, int steps, const std::vector
   const TrajectoryPoint& p0 = target[steps - 1].state;
   int own = highway.LaneAt(p0.y_m);
   if (own == 0) own = highway.NearestLane(p0.y_m);
+  const double own_centre_y = highway.LaneCenterY(own);
   std::array<int, kNeighbourSlots> chosen;
   std::array<double, kNeighbourSlots> distance;
   chosen.fill(-1);
@@ -60,6 +61,8 @@ void NeighbourFeatures(const HistorySample* target, int steps, const std::vector
       f[1] = static_cast<float>(o.state.x_m - p.x_m);
       f[2] = static_cast<float>(o.state.y_m - p.y_m);
       f[3] = static_cast<float>(o.state.speed_mps - p.speed_mps);
+      f[4] = static_cast<float>(o.state.speed_mps * std::sin(o.state.heading_rad));
+      f[5] = static_cast<float>(o.state.y_m - own_centre_y);
     }
   }
 }

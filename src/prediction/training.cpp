@@ -14,6 +14,7 @@
 #include "safelane/core/error.hpp"
 #include "safelane/core/io.hpp"
 #include "core/provenance_json.hpp"
+#include "safelane/prediction/evaluation.hpp"
 #include "safelane/prediction/nn.hpp"
 
 namespace safelane {
@@ -31,6 +32,7 @@ void TrainOptions::Validate(const std::string& prefix) const {
   detail::RequireNonNegative(clip_norm, prefix + ".clip_norm");
   detail::RequireNonNegative(max_minutes, prefix + ".max_minutes");
   detail::RequireInRange(class_weight_power, 0.0, 1.0, prefix + ".class_weight_power");
+  detail::RequireInRange(interacting_weight, 1.0, 100.0, prefix + ".interacting_weight");
   if (resume && checkpoint_path.empty()) throw InvalidParameter(prefix + ".resume", "needs a checkpoint path");
 }
 
@@ -83,16 +85,17 @@ void AppendMirrorImages(WindowTensors& t, int F) {
     t.history.row(k * F + kLaneOffset).tail(n) *= -1.0f;
   }
   if (t.neighbours.size()) {
-    constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount, kRelY = 2;
+    constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
     const std::array<int, S> mirror = {0, 1, 4, 5, 2, 3};  // left leader/follower <-> right leader/follower
     const Eigen::MatrixXf original = t.neighbours;
     t.neighbours.conservativeResize(Eigen::NoChange, 2 * n);
     for (Eigen::Index k = 0; k < H; ++k)
       for (int s = 0; s < S; ++s)
         for (int g = 0; g < G; ++g)
-          t.neighbours.row((k * S + mirror[s]) * G + g).tail(n) = original.row((k * S + s) * G + g) * (g == kRelY ? -1.0f : 1.0f);
+          t.neighbours.row((k * S + mirror[s]) * G + g).tail(n) = original.row((k * S + s) * G + g) * (kNeighbourFeatureMirrored[g] ? -1.0f : 1.0f);
   }
   for (Eigen::Index r = 1; r < t.residual.rows(); r += 2) t.residual.row(r).tail(n) *= -1.0f;
+  if (!t.weights.empty()) t.weights.insert(t.weights.end(), t.weights.begin(), t.weights.end());
   t.labels.resize(2 * n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const auto m = static_cast<Manoeuvre>(t.labels[j]);
@@ -136,6 +139,7 @@ Batch<float> MakeBatch(const WindowTensors& t, const std::vector<int>& cols, con
         b.history[k](f, j) = static_cast<float>((t.history(k * F + f, c) - norm.input_mean[f]) / norm.input_std[f]);
     b.target.col(j) = t.residual.col(c) * inv_scale;
     b.labels[j] = t.labels[c];
+    if (!t.weights.empty()) b.sample_weights.push_back(t.weights[c]);
   }
   if (t.neighbours.size()) {
     constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
@@ -233,6 +237,7 @@ void JsonToMatrices(const json& a, std::vector<nn::Matrix<float>>& out, const nn
 struct TrainingWindows {
   std::vector<int> train_ids, validation_ids;
   WindowTensors train, validation;
+  long interacting_train = 0;  ///< training windows weighted as interacting (counted with interacting_weight != 1 only)
 };
 
 TrainingWindows SelectTrainingWindows(const Dataset& data, const TrainOptions& o, bool intention) {
@@ -248,6 +253,14 @@ TrainingWindows SelectTrainingWindows(const Dataset& data, const TrainOptions& o
   if (w.train_ids.empty() || w.validation_ids.empty()) throw InputError(data.source, 0, "no training or no validation windows");
   const NeighbourGridOptions* grid = o.kind == ModelKind::kSocial ? &arch.neighbours : nullptr;
   w.train = MakeWindowTensors(data, w.train_ids, arch.history_steps, arch.future_steps, grid);
+  if (o.interacting_weight != 1.0) {
+    const FrameIndex index(data);
+    for (int id : w.train_ids) {
+      const bool interacting = InteractingWindow(data, index, id, arch.neighbours.ahead_m);
+      w.train.weights.push_back(interacting ? o.interacting_weight : 1.0);
+      w.interacting_train += interacting;
+    }
+  }
   if (o.mirror_augmentation) AppendMirrorImages(w.train, arch.features);
   w.validation = MakeWindowTensors(data, w.validation_ids, arch.history_steps, arch.future_steps, grid);
   return w;
@@ -481,11 +494,12 @@ json TrainingRecord(const Dataset& data, const TrainOptions& o, const TrainingWi
   const bool intention = o.kind == ModelKind::kIntention;
   return {
       {"data", {{"source", data.source}, {"tracks", data.tracks.size()}, {"train_windows", w.train_ids.size()},
-                {"validation_windows", w.validation_ids.size()}, {"split", "by vehicle id 70/10/20, seed " + std::to_string(data.options.split_seed)}}},
+                {"validation_windows", w.validation_ids.size()},
+                {"interacting_train_windows", w.interacting_train}, {"split", "by vehicle id 70/10/20, seed " + std::to_string(data.options.split_seed)}}},
       {"settings", {{"batch_size", o.batch_size}, {"max_epochs", o.max_epochs}, {"patience", o.patience},
                     {"learning_rate", o.adam.learning_rate}, {"learning_rate_decay", o.learning_rate_decay},
                     {"clip_norm", o.clip_norm}, {"train_stride", o.train_stride}, {"class_weights", t.class_weights()},
-                    {"mirror_augmentation", o.mirror_augmentation},
+                    {"mirror_augmentation", o.mirror_augmentation}, {"interacting_weight", o.interacting_weight},
                     {"optimizer", "adam"}, {"loss", intention ? "mse(residual) + weighted cross-entropy" : "mse(residual)"}}},
       {"seed", o.seed},
       {"epochs_run", t.epochs_run()},

@@ -3,6 +3,8 @@
 // neighbour, and the lanes beyond the road edge.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "safelane/prediction/neighbour_grid.hpp"
 
 using namespace safelane;
@@ -114,3 +116,35 @@ TEST_CASE("Neighbour slots: the ego is a neighbour, the road edge has no lane be
   for (int s : {0, 1, 3, 4, 5}) CHECK(SlotEmpty(f, static_cast<NeighbourSlot>(s)));
 }
 
+
+TEST_CASE("Neighbour slots: a neighbour drifting toward the target's lane has its lateral speed and lane offset", "[unit][prediction]") {
+  PredictionScene scene;
+  scene.highway = ThreeLanes();
+  // The target in lane 2 (centre y = 0) drifting right at 0.2 m/s, slightly left of its centre.
+  AgentHistory target = Straight(1, 100.0, 0.3, 20.0);
+  // The left leader, 15 m ahead, moving right toward lane 2 at 0.5 m/s (heading -atan(0.5/18)).
+  AgentHistory left = Straight(2, 115.0, 3.4, 18.0);
+  const double heading = std::atan2(-0.5, 18.0);
+  for (std::size_t k = 0; k < 16; ++k) {
+    const double tau = -0.2 * (15 - static_cast<double>(k));
+    target.samples[k].state.y_m = 0.3 - 0.2 * tau;
+    left.samples[k].state.y_m = 2.2 - 0.5 * tau;  // 2.2 m at the present: still in lane 3 (from 1.75 m)
+    left.samples[k].state.heading_rad = heading;
+    left.samples[k].state.speed_mps = std::hypot(18.0, 0.5);
+  }
+  scene.agents = {target, left};
+  const std::vector<float> f = SlotsOf(scene, 0);
+  for (int k = 0; k < 16; ++k) {
+    const double tau = -0.2 * (15 - k);
+    REQUIRE(At(f, k, NeighbourSlot::kLeftLeader, 0) == 1.0f);
+    CHECK(At(f, k, NeighbourSlot::kLeftLeader, 2) == Approx(1.9 - 0.3 * tau).margin(kExact));  // relative y
+    CHECK(At(f, k, NeighbourSlot::kLeftLeader, 4) == Approx(-0.5).margin(kExact));             // its own lateral speed
+    // Its offset from the centre of the target's present lane (y = 0), not from the target.
+    CHECK(At(f, k, NeighbourSlot::kLeftLeader, 5) == Approx(2.2 - 0.5 * tau).margin(kExact));
+  }
+  // A vehicle without heading (straight) has no lateral speed; its offset is its lane's 3.5 m.
+  scene.agents[1] = Straight(2, 115.0, 3.5, 18.0);
+  const std::vector<float> g = SlotsOf(scene, 0);
+  CHECK(At(g, 15, NeighbourSlot::kLeftLeader, 4) == 0.0f);
+  CHECK(At(g, 15, NeighbourSlot::kLeftLeader, 5) == Approx(3.5).margin(kExact));
+}

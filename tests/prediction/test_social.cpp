@@ -8,6 +8,9 @@
 #include <functional>
 #include <random>
 
+#include <nlohmann/json.hpp>
+
+#include "safelane/prediction/model.hpp"
 #include "safelane/prediction/neighbour_grid.hpp"
 #include "safelane/prediction/evaluation.hpp"
 #include "safelane/prediction/networks.hpp"
@@ -55,11 +58,15 @@ Batch<double> SocialBatch(std::mt19937_64& rng, int F, int steps, int future, in
 }  // namespace
 
 TEST_CASE("Social network: loss gradients match central differences", "[unit][prediction]") {
+  // Both poolings, with and without per-sample loss weights (TrainOptions::interacting_weight).
+  const auto pooling = GENERATE(NeighbourPooling::kConcat, NeighbourPooling::kMean);
+  const bool weighted = GENERATE(false, true);
   std::mt19937_64 rng(kSeed);
-  SocialEncoderDecoder<double> net(4, G, S, 5, 3, 6, 3);
+  SocialEncoderDecoder<double> net(4, G, S, 5, 3, 6, 3, pooling);
   net.Initialize(rng);
   for (auto* p : net.Parameters()) p->value = Random(p->value.rows(), p->value.cols(), rng, 0.6);
-  const Batch<double> b = SocialBatch(rng, 4, 4, 3, 3);
+  Batch<double> b = SocialBatch(rng, 4, 4, 3, 3);
+  if (weighted) b.sample_weights = {1.0, 5.0, 0.5};
   nn::ZeroGradients(net.Parameters());
   net.LossAndGradient(b);
   std::vector<double*> slots;
@@ -90,6 +97,47 @@ TEST_CASE("Social network: loss gradients match central differences", "[unit][pr
   SocialEncoderDecoder<double>::Cache k;
   constexpr double kInferenceTolerance = 1e-12;  // only the summation order differs
   CHECK((net.Forward(b, k) - net.Predict(b)).cwiseAbs().maxCoeff() <= kInferenceTolerance);
+  // The weighted loss is the weighted mean of the samples' plain losses.
+  if (weighted) {
+    double sum = 0.0;
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      Batch<double> one = b;
+      one.sample_weights.clear();
+      one.target = b.target.col(j);
+      for (auto& h : one.history) h = M(h.col(j));
+      for (auto& step : one.neighbours) {
+        M c(G, S);
+        for (int s = 0; s < S; ++s) c.col(s) = step.col(s * 3 + j);
+        step = c;
+      }
+      SocialEncoderDecoder<double> copy = net;
+      sum += b.sample_weights[j] * copy.LossAndGradient(one);
+    }
+    SocialEncoderDecoder<double> copy = net;
+    CHECK(copy.LossAndGradient(b) == Approx(sum / 6.5).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("Social network: the concatenation keeps the slots apart, the mean does not", "[unit][prediction]") {
+  // The same neighbour in the left leader's slot or in the right follower's: the mean pools both
+  // to the same context, the concatenation tells them apart.
+  for (const auto pooling : {NeighbourPooling::kConcat, NeighbourPooling::kMean}) {
+    std::mt19937_64 rng(kSeed + 2);
+    SocialEncoderDecoder<double> net(4, G, S, 5, 3, 6, 3, pooling);
+    net.Initialize(rng);
+    for (auto* p : net.Parameters()) p->value = Random(p->value.rows(), p->value.cols(), rng, 0.6);
+    Batch<double> left = SocialBatch(rng, 4, 4, 3, 1);
+    for (auto& x : left.neighbours) {
+      x.setZero();
+      x.col(static_cast<int>(NeighbourSlot::kLeftLeader)) = Random(G, 1, rng);
+      x(0, static_cast<int>(NeighbourSlot::kLeftLeader)) = 1.0;
+    }
+    Batch<double> right = left;
+    for (auto& x : right.neighbours) x.col(static_cast<int>(NeighbourSlot::kRightFollower)).swap(x.col(static_cast<int>(NeighbourSlot::kLeftLeader)));
+    const double d = (net.Predict(left) - net.Predict(right)).cwiseAbs().maxCoeff();
+    if (pooling == NeighbourPooling::kConcat) CHECK(d > 1e-3);
+    else CHECK(d == 0.0);
+  }
 }
 
 TEST_CASE("Social network: masked slots equal no neighbours at all", "[unit][prediction]") {
@@ -178,10 +226,23 @@ TEST_CASE("Social model: training is deterministic for a seed and the model file
   const std::string path = "social-model-" + std::to_string(::getpid()) + ".json";
   SaveModel(a, path);
   const PredictionModel loaded = LoadModel(path);
-  std::remove(path.c_str());
   CHECK(loaded.kind == ModelKind::kSocial);
   CHECK(loaded.architecture.neighbour_hidden == 4);
+  CHECK(loaded.architecture.neighbour_pooling == NeighbourPooling::kConcat);
   CHECK(loaded.architecture.neighbours.ahead_m == 100.0);
+  {  // A file of another slot layout or pooling is refused, naming the field.
+    nlohmann::json content = nlohmann::json::parse(ReadModelFileContent(path));
+    const auto refused = [&](const char* key, const nlohmann::json& value) {
+      nlohmann::json bad = content;
+      bad["architecture"][key] = value;
+      WriteModelFileContent(path, bad.dump());
+      CHECK_THROWS_WITH(LoadModel(path), Catch::Contains(std::string("architecture.") + key));
+    };
+    refused("neighbour_pooling", "max");
+    refused("neighbour_features", {"present", "rel_x_m", "rel_y_m", "rel_speed_mps"});
+    refused("neighbour_slots", {"leader"});
+    std::remove(path.c_str());
+  }
   // Through the Predictor interface: the window's scene with and without its neighbours differ.
   const NetworkPredictor p(loaded);
   CHECK(p.uses_neighbours());
@@ -239,5 +300,44 @@ TEST_CASE("Interacting windows: a lane change into the target's lane ahead of it
     }
     CHECK(windows > 10);
     if (dx == 20.0) CHECK(interacting > 5);
+  }
+
+  SECTION("the interacting windows' loss weight") {
+    // Ten such pairs, 1 km apart (no pair sees another), so that the split by vehicle has
+    // training and validation vehicles.
+    std::vector<NgsimTrack> tracks;
+    for (int p = 0; p < 10; ++p)
+      for (int v = 0; v < 2; ++v) {
+        NgsimTrack t;
+        t.vehicle_id = 1 + 2 * p + v;
+        for (long f = 0; f < 120; ++f) {
+          NgsimRecord r;
+          r.vehicle_id = t.vehicle_id;
+          r.frame = f;
+          r.global_time_ms = 5000000 + 100 * f;
+          r.x_m = 1000.0 * p + (v ? 20.0 : 0.0) + 1.5 * f;
+          r.speed_mps = 15.0;
+          r.lane = v == 1 && f < 60 ? 1 : 2;
+          r.y_m = r.lane == 1 ? -1.8 : -5.3;
+          t.records.push_back(r);
+        }
+        tracks.push_back(t);
+      }
+    const Dataset d = BuildDataset(tracks, ProtocolOptions{}, "cut-ins");
+    TrainOptions o;
+    o.architecture.encoder_hidden = o.architecture.decoder_hidden = 4;
+    o.max_epochs = 1;
+    o.batch_size = 16;
+    o.interacting_weight = 0.5;
+    CHECK_THROWS_WITH(TrainModel(d, o), Catch::Contains("train.interacting_weight"));
+    o.interacting_weight = 1.0;
+    const PredictionModel plain = TrainModel(d, o);
+    o.interacting_weight = 5.0;
+    const PredictionModel weighted = TrainModel(d, o);
+    const nlohmann::json record = nlohmann::json::parse(weighted.training_json);
+    CHECK(record.at("data").at("interacting_train_windows").get<long>() > 0);
+    CHECK(record.at("settings").at("interacting_weight").get<double>() == 5.0);
+    CHECK(const_cast<PredictionModel&>(plain).networks.Parameters()[0]->value !=
+          const_cast<PredictionModel&>(weighted).networks.Parameters()[0]->value);
   }
 }

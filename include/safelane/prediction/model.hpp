@@ -19,6 +19,11 @@ enum class ModelKind { kNio, kLstm, kIntention, kSocial };
 std::string ToString(ModelKind k);
 ModelKind ModelKindFromString(const std::string& s);  ///< "nio", "lstm", "intention", "social"
 
+/// The names of NeighbourPooling in configuration and model files.
+inline FieldEnumNames<NeighbourPooling> NeighbourPoolingNames() {
+  return {{"concat", NeighbourPooling::kConcat}, {"mean", NeighbourPooling::kMean}};
+}
+
 struct ArchitectureOptions {
   int features = kFeatureCount;
   int history_steps = 16;       ///< 3 s at 5 Hz
@@ -29,10 +34,12 @@ struct ArchitectureOptions {
   int encoder_hidden = 48;      ///< project choice (CS-LSTM: 64), sized to train in minutes on 2 cores
   int decoder_hidden = 48;      ///< project choice (CS-LSTM: 128)
   int classifier_hidden = 32;   ///< project choice
-  /// social: units of the LSTM shared by the neighbour slots (project choice: 4 inputs per step,
-  /// a third of the own encoder), and the slots' ranges (NeighbourGridOptions). Written to and
-  /// read from the file for kind social only.
+  /// social: units of the LSTM shared by the neighbour slots (project choice: 6 inputs per step,
+  /// a third of the own encoder), how the slots are pooled (concat: kept apart, the default;
+  /// mean) and the slots' ranges (NeighbourGridOptions). Written to and read from the file for
+  /// kind social only.
   int neighbour_hidden = 16;
+  NeighbourPooling neighbour_pooling = NeighbourPooling::kConcat;
   NeighbourGridOptions neighbours;
   void Validate(const std::string& prefix = "architecture") const;
 
@@ -50,6 +57,7 @@ struct ArchitectureOptions {
     v("decoder_hidden", s.decoder_hidden);
     v("classifier_hidden", s.classifier_hidden);
     v("neighbour_hidden", s.neighbour_hidden);
+    v.Enum("neighbour_pooling", s.neighbour_pooling, NeighbourPoolingNames());
     v("neighbours", s.neighbours);
   }
 };
@@ -111,7 +119,7 @@ ModelNetworks<T> MakeNetworks(ModelKind kind, const ArchitectureOptions& a) {
       break;
     case ModelKind::kSocial:
       n.social = std::make_unique<SocialEncoderDecoder<T>>(a.features, kNeighbourFeatureCount, kNeighbourSlots, a.encoder_hidden,
-                                                          a.neighbour_hidden, a.decoder_hidden, a.future_steps);
+                                                          a.neighbour_hidden, a.decoder_hidden, a.future_steps, a.neighbour_pooling);
       break;
   }
   return n;

@@ -24,8 +24,13 @@
 //
 // Features of a slot at each history step k (the slot's vehicle is chosen at the present and
 // followed back through its own history): presence (1/0), relative x, relative y and relative
-// speed (speed_other - speed_target) [m, m, m/s]. A step that the neighbour's observed history
-// does not reach back to, and every step of an empty slot, has all four zero (masked).
+// speed (speed_other - speed_target) [m, m, m/s], the neighbour's own lateral speed
+// (speed sin heading, +y = left) [m/s] and its lateral offset from the centre of the target's
+// lane (its present lane, the one the slots are chosen by) [m]. The last two make a neighbour
+// that drifts toward the target's lane visible directly: the relative y mixes the target's own
+// lateral motion in, and a difference over steps is what a small LSTM learns slowly. A step that
+// the neighbour's observed history does not reach back to, and every step of an empty slot, has
+// all features zero (masked).
 #include <array>
 #include <cstddef>
 #include <string>
@@ -38,16 +43,26 @@
 namespace safelane {
 
 constexpr int kNeighbourSlots = 6;
-constexpr int kNeighbourFeatureCount = 4;  ///< presence, rel x, rel y, rel speed
+/// presence, rel x, rel y, rel speed, lateral speed, offset from the target's lane centre
+constexpr int kNeighbourFeatureCount = 6;
 enum class NeighbourSlot : int { kLeader = 0, kFollower = 1, kLeftLeader = 2, kLeftFollower = 3, kRightLeader = 4, kRightFollower = 5 };
 inline const std::array<const char*, kNeighbourSlots>& NeighbourSlotNames() {
   static const std::array<const char*, kNeighbourSlots> names = {"leader", "follower", "left_leader", "left_follower",
                                                                  "right_leader", "right_follower"};
   return names;
 }
+/// The feature names, in the layout's order (written to and checked in the model file).
+inline const std::array<const char*, kNeighbourFeatureCount>& NeighbourFeatureNames() {
+  static const std::array<const char*, kNeighbourFeatureCount> names = {
+      "present", "rel_x_m", "rel_y_m", "rel_speed_mps", "lateral_speed_mps", "lane_offset_m"};
+  return names;
+}
+/// Which features change sign in the mirror image y -> -y (AppendMirrorImages).
+constexpr std::array<bool, kNeighbourFeatureCount> kNeighbourFeatureMirrored = {false, false, true, false, true, true};
 /// The fixed scales dividing the features for the network input (presence unscaled): 50 m,
-/// a lane width of 3.5 m, 5 m/s; masked entries stay zero.
-constexpr std::array<double, kNeighbourFeatureCount> kNeighbourInputScale = {1.0, 50.0, 3.5, 5.0};
+/// a lane width of 3.5 m, 5 m/s, 1 m/s (a lane change's lateral speed), 3.5 m; masked entries
+/// stay zero.
+constexpr std::array<double, kNeighbourFeatureCount> kNeighbourInputScale = {1.0, 50.0, 3.5, 5.0, 1.0, 3.5};
 
 struct NeighbourGridOptions {
   double ahead_m = 100.0;  ///< leaders: 0 < dx <= ahead_m

@@ -8,8 +8,8 @@
 //    whose hidden states a linear layer maps to the 2-D position of that future step.
 //  - IntentionClassifier: LSTM over the history, linear layer, softmax over keep/left/right.
 //  - SocialEncoderDecoder: the EncoderDecoder with a neighbour context: one LSTM shared by the
-//    neighbour slots encodes each slot's history, a masked mean pools the slots, and the
-//    decoder takes [own encoding; pooled neighbours] (below).
+//    neighbour slots encodes each slot's history, the slots are pooled (kept apart side by side,
+//    or a masked mean), and the decoder takes [own encoding; pooled neighbours] (below).
 // The trajectory networks output the normalised residual of each future position from the
 // constant-velocity extrapolation of the present state (x_1, y_1, x_2, y_2, ...).
 #include <cmath>
@@ -32,6 +32,8 @@ struct Batch {
   /// slot s of sample j in column s B + j; row 0 is the presence mask (neighbour_grid.hpp).
   std::vector<nn::Matrix<T>> neighbours;
   std::vector<int> labels;             ///< 0 keep, 1 left, 2 right (classifier)
+  /// The trajectory loss's weight of each sample (TrainOptions::interacting_weight); empty = 1 each.
+  std::vector<double> sample_weights;
   std::vector<double> class_weights = {1.0, 1.0, 1.0};
   Eigen::Index size() const { return history.empty() ? 0 : history[0].cols(); }
 };
@@ -49,13 +51,27 @@ nn::Matrix<T> StackSteps(const std::vector<nn::Matrix<T>>& steps) {
   return x;
 }
 
-/// Mean squared error over all entries, and its gradient.
+/// Mean squared error over all entries, and its gradient. With `weights` (one per column, not
+/// empty): sum_j w_j |e_j|^2 / (rows sum_j w_j), which is the plain mean for equal weights.
 template <typename T>
-double MeanSquaredError(const nn::Matrix<T>& y, const nn::Matrix<T>& target, nn::Matrix<T>* dy) {
+double MeanSquaredError(const nn::Matrix<T>& y, const nn::Matrix<T>& target, nn::Matrix<T>* dy,
+                        const std::vector<double>& weights = {}) {
   const nn::Matrix<T> e = y - target;
-  const double n = static_cast<double>(e.size());
-  if (dy) *dy = e * static_cast<T>(2.0 / n);
-  return static_cast<double>(e.squaredNorm()) / n;
+  if (weights.empty()) {
+    const double n = static_cast<double>(e.size());
+    if (dy) *dy = e * static_cast<T>(2.0 / n);
+    return static_cast<double>(e.squaredNorm()) / n;
+  }
+  if (static_cast<Eigen::Index>(weights.size()) != e.cols()) throw std::invalid_argument("loss weights: one per sample");
+  double wsum = 0.0, loss = 0.0;
+  for (double w : weights) wsum += w;
+  const double n = wsum * static_cast<double>(e.rows());
+  if (dy) dy->resize(e.rows(), e.cols());
+  for (Eigen::Index j = 0; j < e.cols(); ++j) {
+    loss += weights[j] * static_cast<double>(e.col(j).squaredNorm());
+    if (dy) dy->col(j) = e.col(j) * static_cast<T>(2.0 * weights[j] / n);
+  }
+  return loss / n;
 }
 
 template <typename T>
@@ -88,7 +104,7 @@ class NioNetwork {
     hidden_.Forward(TappedDelayLine(b), c1);
     out_.Forward(c1.y, c2);
     nn::Matrix<T> dy;
-    const double loss = MeanSquaredError(c2.y, b.target, &dy);
+    const double loss = MeanSquaredError(c2.y, b.target, &dy, b.sample_weights);
     hidden_.Backward(c1, out_.Backward(c2, dy));
     return loss;
   }
@@ -181,7 +197,7 @@ class EncoderDecoder {
     Cache k;
     const nn::Matrix<T> y = Forward(b, k);
     nn::Matrix<T> dy;
-    const double loss = MeanSquaredError(y, b.target, &dy);
+    const double loss = MeanSquaredError(y, b.target, &dy, b.sample_weights);
     Backward(k, dy);
     return loss;
   }
@@ -199,26 +215,33 @@ class EncoderDecoder {
   nn::Dense<T> out_;
 };
 
+/// How the social model pools its slots' encodings e_s (masked: m_s, the slot's presence at the
+/// present). kConcat: [m_1 e_1; ...; m_S e_S], S Hn rows, the decoder sees which slot holds what;
+/// kMean: sum_s m_s e_s / max(1, sum_s m_s), Hn rows, the slots mixed.
+enum class NeighbourPooling { kConcat, kMean };
+
 /// The social model: an own-history LSTM encoder (the lstm model's) and a neighbour encoder, one
 /// LSTM shared by all slots (the same weights for the leader and, say, the left follower: the
 /// slot's relative position is in its features), over each slot's features per step with the
-/// masked steps' inputs zeroed (x_t * m_t, m_t the slot's presence at step t). Pooling: the
-/// masked mean of the slots' last hidden states, weights m_s / max(1, sum_s m_s) with m_s the
-/// presence at the present, so a scene without neighbours pools to exactly zero and an empty
-/// slot contributes nothing whatever its other features hold. Project choice over attention:
-/// at most six slots of a fixed meaning, little data in which several neighbours compete, and no
-/// extra parameters; the mean loses the number of neighbours, which the data rarely has above
-/// two or three. The decoder (an LSTM with the same input at every step) and the linear output
-/// are the lstm model's, with the context [h_own; pooled] of He + Hn rows.
+/// masked steps' inputs zeroed (x_t * m_t, m_t the slot's presence at step t). Pooling of the
+/// slots' last hidden states (NeighbourPooling) with weights that are zero for a slot empty at
+/// the present, so a scene without neighbours pools to exactly zero and an empty slot
+/// contributes nothing whatever its other features hold. Project choice over attention: at most
+/// six slots of a fixed meaning and little data in which several neighbours compete. The
+/// concatenation keeps the slots apart (a cut-in comes from an adjacent lane's leader, and the
+/// mean blurs it with the other slots: docs/prediction.md); the mean needs no more decoder
+/// weights than one slot. The decoder (an LSTM with the same input at every step) and the
+/// linear output are the lstm model's, with the context [h_own; pooled].
 template <typename T>
 class SocialEncoderDecoder {
  public:
   SocialEncoderDecoder(int features, int slot_features, int slots, int encoder_hidden, int neighbour_hidden,
-                       int decoder_hidden, int future_steps)
-      : slot_features_(slot_features), slots_(slots), future_(future_steps),
+                       int decoder_hidden, int future_steps, NeighbourPooling pooling = NeighbourPooling::kConcat)
+      : slot_features_(slot_features), slots_(slots), future_(future_steps), pooling_(pooling),
         encoder_(features, encoder_hidden, "social.encoder"),
         neighbour_(slot_features, neighbour_hidden, "social.neighbour"),
-        decoder_(encoder_hidden + neighbour_hidden, decoder_hidden, "social.decoder"),
+        decoder_(encoder_hidden + neighbour_hidden * (pooling == NeighbourPooling::kConcat ? slots : 1), decoder_hidden,
+                 "social.decoder"),
         out_(decoder_hidden, 2, nn::Activation::kLinear, "social.output") {
     if (slots < 1 || slot_features < 2) throw std::invalid_argument("social network: at least one slot of presence and one feature");
   }
@@ -229,6 +252,7 @@ class SocialEncoderDecoder {
     out_.Initialize(rng);
   }
   int slots() const { return slots_; }
+  NeighbourPooling pooling() const { return pooling_; }
 
   struct Cache {
     typename nn::Lstm<T>::Cache enc, nb, dec;
@@ -279,10 +303,10 @@ class SocialEncoderDecoder {
     std::vector<nn::Matrix<T>> denc(k.enc.steps());
     denc.back() = dctx.topRows(He);
     encoder_.Backward(k.enc, denc, nn::Matrix<T>(), nullptr, nullptr, nullptr);
-    // pooled_j = sum_s w_sj e_sj: dL/de_sj = w_sj dL/dpooled_j.
+    // The pooled rows r(s) of slot s hold sum w_sj e_sj: dL/de_sj = w_sj dL/dpooled_{r(s), j}.
     nn::Matrix<T> de(Hn, slots_ * B);
     for (int s = 0; s < slots_; ++s)
-      de.middleCols(s * B, B) = (dctx.bottomRows(Hn).array().rowwise() * k.weights.row(s).array()).matrix();
+      de.middleCols(s * B, B) = (dctx.middleRows(He + PooledRow(s), Hn).array().rowwise() * k.weights.row(s).array()).matrix();
     std::vector<nn::Matrix<T>> dnb(k.nb.steps());
     dnb.back() = de;
     neighbour_.Backward(k.nb, dnb, nn::Matrix<T>(), nullptr, nullptr, nullptr);
@@ -291,7 +315,7 @@ class SocialEncoderDecoder {
     Cache k;
     const nn::Matrix<T> y = Forward(b, k);
     nn::Matrix<T> dy;
-    const double loss = MeanSquaredError(y, b.target, &dy);
+    const double loss = MeanSquaredError(y, b.target, &dy, b.sample_weights);
     Backward(k, dy);
     return loss;
   }
@@ -317,27 +341,32 @@ class SocialEncoderDecoder {
     }
     return xs;
   }
-  // w_sj = m_sj / max(1, sum_s m_sj), m_sj the presence of slot s of sample j at the present.
+  // w_sj = m_sj (concatenation) or m_sj / max(1, sum_s m_sj) (mean), m_sj the presence of slot s
+  // of sample j at the present.
   nn::Matrix<T> PoolingWeights(const Batch<T>& b) const {
     const Eigen::Index B = b.size();
     const nn::Matrix<T>& last = b.neighbours.back();
     nn::Matrix<T> w(slots_, B);
     for (int s = 0; s < slots_; ++s) w.row(s) = (last.row(0).segment(s * B, B).array() > T(0)).template cast<T>().matrix();
-    for (Eigen::Index j = 0; j < B; ++j) w.col(j) /= std::max(T(1), w.col(j).sum());
+    if (pooling_ == NeighbourPooling::kMean)
+      for (Eigen::Index j = 0; j < B; ++j) w.col(j) /= std::max(T(1), w.col(j).sum());
     return w;
   }
+  // The first row of slot s's block within the pooled rows (all slots share one block in the mean).
+  int PooledRow(int s) const { return pooling_ == NeighbourPooling::kConcat ? s * neighbour_.hidden_size() : 0; }
   template <typename A, typename C>
   nn::Matrix<T> Context(const A& h_own, const C& h_slots, const nn::Matrix<T>& w, Eigen::Index B) const {
     const int He = encoder_.hidden_size(), Hn = neighbour_.hidden_size();
-    nn::Matrix<T> ctx(He + Hn, B);
+    nn::Matrix<T> ctx(decoder_.input_size(), B);
     ctx.topRows(He) = h_own;
-    ctx.bottomRows(Hn).setZero();
+    ctx.bottomRows(ctx.rows() - He).setZero();
     for (int s = 0; s < slots_; ++s)
-      ctx.bottomRows(Hn) += (h_slots.middleCols(s * B, B).array().rowwise() * w.row(s).array()).matrix();
+      ctx.middleRows(He + PooledRow(s), Hn) += (h_slots.middleCols(s * B, B).array().rowwise() * w.row(s).array()).matrix();
     return ctx;
   }
 
   int slot_features_, slots_, future_;
+  NeighbourPooling pooling_;
   nn::Lstm<T> encoder_, neighbour_, decoder_;
   nn::Dense<T> out_;
 };

@@ -21,6 +21,8 @@ struct WindowTensors {
   /// social model: history_steps * kNeighbourSlots * kNeighbourFeatureCount x N, the raw slot
   /// features of each window (NeighbourFeatures' layout); empty for the other models.
   Eigen::MatrixXf neighbours;
+  /// The loss weight of each window (TrainOptions::interacting_weight); empty = 1 each.
+  std::vector<double> weights;
 };
 /// With `neighbours` given, also the slot features of every window among the other tracks of its
 /// frame (WindowNeighbourFeatures).
@@ -31,7 +33,8 @@ WindowTensors MakeWindowTensors(const Dataset& data, const std::vector<int>& win
 /// offset and the residuals' y negated, left and right swapped; the other features (speed,
 /// acceleration, the leader's) are unchanged by the mirror. Doubles the rarer direction of
 /// lane change with its physical counterpart. Feature layout of HistoryFeatures. The slot
-/// features, when there are any, are mirrored too: relative y negated, left and right slots swapped.
+/// features, when there are any, are mirrored too: the lateral ones negated
+/// (kNeighbourFeatureMirrored), left and right slots swapped; the loss weights are repeated.
 void AppendMirrorImages(WindowTensors& t, int features);
 
 /// Per-feature mean and standard deviation (std floored at 1e-3 for constant features) and the
@@ -53,6 +56,11 @@ struct TrainOptions {
   int train_stride = 1;             ///< use every n-th training window (they overlap heavily)
   double class_weight_power = 0.5;  ///< classifier class weight (N / (3 N_c))^power: 0 = none, 1 = balanced
   bool mirror_augmentation = false; ///< also train on the mirror image of every training window (AppendMirrorImages)
+  /// The trajectory loss's weight of an interacting training window (InteractingWindow, within
+  /// architecture.neighbours.ahead_m) relative to the others' 1: the windows in which a neighbour
+  /// cuts in are about 4 % of the simulated data set, so the plain mean barely sees them.
+  /// 1 = the plain mean (default); at most 100.
+  double interacting_weight = 1.0;
   std::uint64_t seed = 1;
   double max_minutes = 0.0;         ///< 0 = no limit; else stop after the epoch that passes it
   std::string checkpoint_path;      ///< empty = no checkpoints
@@ -76,6 +84,7 @@ struct TrainOptions {
     v("train_stride", s.train_stride);
     v("class_weight_power", s.class_weight_power);
     v("mirror_augmentation", s.mirror_augmentation);
+    v("interacting_weight", s.interacting_weight);
     v("seed", s.seed);
     v("max_minutes", s.max_minutes);
     v.Skip("checkpoint_path");  // command line only (train --checkpoint): where, not how, to train
