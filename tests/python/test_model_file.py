@@ -142,9 +142,20 @@ BAD_CONTENTS = [
 ]
 
 
-@pytest.mark.parametrize("what,change,field", BAD_CONTENTS, ids=[b[0] for b in BAD_CONTENTS])
-def test_a_bad_model_file_is_refused_by_both_readers_naming_the_field(tmp_path, what, change, field):
-    content = change(read_model_file(os.path.join(ROOT, "models", "lstm-sim.json")))
+# The social model's slot layout and pooling (social-sim.json): another layout cannot be fed.
+BAD_SOCIAL_CONTENTS = [
+    ("an unknown pooling", lambda c: _with(c, "max", "architecture", "neighbour_pooling"), "neighbour_pooling"),
+    ("four slot features", lambda c: _with(c, ["present", "rel_x_m", "rel_y_m", "rel_speed_mps"], "architecture",
+                                           "neighbour_features"), "neighbour_features"),
+    ("no slot names", lambda c: _without(c, "architecture", "neighbour_slots"), "neighbour_slots"),
+]
+
+
+@pytest.mark.parametrize("what,change,field,model",
+                         [b + ("lstm-sim",) for b in BAD_CONTENTS] + [b + ("social-sim",) for b in BAD_SOCIAL_CONTENTS],
+                         ids=[b[0] for b in BAD_CONTENTS + BAD_SOCIAL_CONTENTS])
+def test_a_bad_model_file_is_refused_by_both_readers_naming_the_field(tmp_path, what, change, field, model):
+    content = change(read_model_file(os.path.join(ROOT, "models", model + ".json")))
     bad = tmp_path / f"bad-{os.getpid()}.json"
     bad.write_bytes(model_file_bytes(content))  # model_file_bytes does not validate
     with pytest.raises(ModelFileError) as python_error:

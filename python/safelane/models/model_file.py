@@ -19,8 +19,11 @@ FNV_OFFSET = 1469598103934665603  # the project's offset basis (one digit short 
 FNV_PRIME = 1099511628211
 KINDS = ("nio", "lstm", "intention", "social")
 # The social model's neighbour slots (include/safelane/prediction/neighbour_grid.hpp).
-NEIGHBOUR_SLOTS = 6
-NEIGHBOUR_FEATURES = 4  # presence, relative x, relative y, relative speed
+NEIGHBOUR_SLOT_NAMES = ("leader", "follower", "left_leader", "left_follower", "right_leader", "right_follower")
+NEIGHBOUR_SLOTS = len(NEIGHBOUR_SLOT_NAMES)
+NEIGHBOUR_FEATURE_NAMES = ("present", "rel_x_m", "rel_y_m", "rel_speed_mps", "lateral_speed_mps", "lane_offset_m")
+NEIGHBOUR_FEATURES = len(NEIGHBOUR_FEATURE_NAMES)
+NEIGHBOUR_POOLINGS = ("concat", "mean")  # the slots' encodings side by side, or their masked mean
 # The learned lane-change planner's kind (include/safelane/planning/lstm_lane_change_planner.hpp):
 # the same envelope, its own content (LoadLstmLaneChangePlanner).
 PLANNER_KIND = "lc-planner"
@@ -145,7 +148,8 @@ def parameter_layout(kind, architecture):
         he, hn, hd = a["encoder_hidden"], a["neighbour_hidden"], a["decoder_hidden"]
         return [("social.encoder.W", 4 * he, he + F), ("social.encoder.b", 4 * he, 1),
                 ("social.neighbour.W", 4 * hn, hn + NEIGHBOUR_FEATURES), ("social.neighbour.b", 4 * hn, 1),
-                ("social.decoder.W", 4 * hd, hd + he + hn), ("social.decoder.b", 4 * hd, 1),
+                ("social.decoder.W", 4 * hd, hd + he + hn * (NEIGHBOUR_SLOTS if a["neighbour_pooling"] == "concat" else 1)),
+                ("social.decoder.b", 4 * hd, 1),
                 ("social.output.W", 2, hd), ("social.output.b", 2, 1)]
     blocks = []
     condition = 0
@@ -286,6 +290,13 @@ def validate_content(content, path="<content>"):
             v = _field(arch, key, "architecture", path)
             if not _is_number(v) or not v > 0 or not math.isfinite(v):
                 raise ModelFileError(path, f"model file has an invalid architecture: architecture.{key} must be positive, got {v!r}")
+        pooling = _field(arch, "neighbour_pooling", "architecture", path)
+        if pooling not in NEIGHBOUR_POOLINGS:
+            raise ModelFileError(path, f"model file has an invalid architecture: architecture.neighbour_pooling must be concat or mean, got {pooling!r}")
+        for key, want in (("neighbour_slots", NEIGHBOUR_SLOT_NAMES), ("neighbour_features", NEIGHBOUR_FEATURE_NAMES)):
+            got = _field(arch, key, "architecture", path)
+            if not isinstance(got, list) or tuple(got) != want:
+                raise ModelFileError(path, f"model file has an invalid architecture: architecture.{key} must be {list(want)}, got {got!r}")
     name = _field(content, "name", "content", path)
     if not isinstance(name, str):
         raise ModelFileError(path, "malformed model file: content.name must be a string")
