@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "safelane/core/error.hpp"
 
@@ -35,10 +36,35 @@ double At(const std::vector<double>& v, double s) {
   return v[i] + f * (v[i + 1] - v[i]);
 }
 
+// The nearest vehicles of lane `lane` (the data's numbering) ahead of (dx > 0) and behind
+// (dx <= 0) the front of record i, dx between front centres as the data's positions are.
+struct TargetLaneVehicles {
+  const NgsimRecord* leader = nullptr;
+  const NgsimRecord* follower = nullptr;
+};
+TargetLaneVehicles TargetLaneAt(const LateralTrack& track, std::size_t i, int lane, const SimultaneousRecords& others) {
+  TargetLaneVehicles out;
+  if (!others || lane == 0) return out;
+  double ahead = std::numeric_limits<double>::infinity(), behind = ahead;
+  for (const NgsimRecord* r : others(i)) {
+    if (r->lane != lane) continue;
+    const double dx = r->x_m - track.x_m[i];
+    if (dx > 0.0 && dx < ahead) {
+      ahead = dx;
+      out.leader = r;
+    } else if (dx <= 0.0 && -dx < behind) {
+      behind = -dx;
+      out.follower = r;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int split,
-                                                 const LaneChangeTrainingDataOptions& options) {
+                                                 const LaneChangeTrainingDataOptions& options,
+                                                 const SimultaneousRecords& others) {
   options.Validate();
   track.Validate();
   LaneChangeTrainingData out;
@@ -83,18 +109,21 @@ LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int 
       f[kLcLateralSpeed] = dir * d.vy_mps[i];
       f[kLcLaneWidth] = e.lane_width_m;
       const double g = track.gap_m[i];
+      double rate = 0.0;
       if (std::isfinite(g)) {
-        f[kLcLeaderPresent] = 1.0;
-        f[kLcLeaderGap] = std::min(g, kLcMaxGap_m);
         const long a = std::max(0L, static_cast<long>(i) - rate_half), b = std::min(n - 1, static_cast<long>(i) + rate_half);
         const double ga = track.gap_m[static_cast<std::size_t>(a)], gb = track.gap_m[static_cast<std::size_t>(b)];
-        const double rate = b > a ? (gb - ga) / (static_cast<double>(b - a) * dt) : 0.0;
-        f[kLcLeaderRelativeSpeed] = std::isfinite(rate) && std::abs(rate) <= options.max_gap_rate_mps ? rate : 0.0;
-      } else {
-        f[kLcLeaderPresent] = 0.0;
-        f[kLcLeaderGap] = kLcMaxGap_m;
-        f[kLcLeaderRelativeSpeed] = 0.0;
+        rate = b > a ? (gb - ga) / (static_cast<double>(b - a) * dt) : 0.0;
+        if (!std::isfinite(rate) || std::abs(rate) > options.max_gap_rate_mps) rate = 0.0;
       }
+      SetLaneChangeNeighbourFeatures(f, kLcLeaderPresent, std::isfinite(g), g, rate);
+      const TargetLaneVehicles tl = TargetLaneAt(track, i, h.to_lane, others);
+      SetLaneChangeNeighbourFeatures(f, kLcTargetLeaderPresent, tl.leader != nullptr,
+                                     tl.leader ? tl.leader->x_m - track.x_m[i] : 0.0,
+                                     tl.leader ? tl.leader->speed_mps - track.speed_mps[i] : 0.0);
+      SetLaneChangeNeighbourFeatures(f, kLcTargetFollowerPresent, tl.follower != nullptr,
+                                     tl.follower ? track.x_m[i] - tl.follower->x_m : 0.0,
+                                     tl.follower ? tl.follower->speed_mps - track.speed_mps[i] : 0.0);
     }
     if (std::isfinite(h.leader_gap_m) && std::isfinite(h.leader_speed_mps)) {
       LaneChangeNeighbour leader;
@@ -104,6 +133,17 @@ LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int 
       leader.speed_mps = std::max(0.0, h.leader_speed_mps);
       leader.length_m = options.leader_length_m;
       e.neighbours.push_back(leader);
+    }
+    const TargetLaneVehicles start = TargetLaneAt(track, static_cast<std::size_t>(i0), h.to_lane, others);
+    for (const NgsimRecord* r : {start.leader, start.follower}) {
+      if (!r || std::abs(r->x_m - track.x_m[static_cast<std::size_t>(i0)]) > kLcMaxGap_m) continue;
+      LaneChangeNeighbour v;
+      v.lane = LaneChangeNeighbour::Lane::kTarget;
+      v.ahead = r == start.leader;
+      v.gap_m = r->x_m - track.x_m[static_cast<std::size_t>(i0)];
+      v.speed_mps = std::max(0.0, r->speed_mps);
+      v.length_m = std::isfinite(r->length_m) && r->length_m > 0.0 ? r->length_m : options.leader_length_m;
+      e.neighbours.push_back(v);
     }
     e.duration_s = static_cast<double>(i1 - i0) * dt;
     const double x0 = x[static_cast<std::size_t>(i0)];
@@ -118,6 +158,22 @@ LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int 
   return out;
 }
 
+SimultaneousTracks::SimultaneousTracks(const std::vector<NgsimTrack>& tracks, double frame_period_s)
+    : tracks_(tracks), frame_period_s_(frame_period_s), index_(tracks, frame_period_s) {}
+
+SimultaneousRecords SimultaneousTracks::Of(std::size_t track) const {
+  const long long scene = RecordingScene(tracks_[track], frame_period_s_);
+  return [this, track, scene](std::size_t k) {
+    std::vector<const NgsimRecord*> out;
+    const auto range = index_.AtFrame(scene, tracks_[track].records[k].frame);
+    for (const FrameIndex::Entry* e = range.first; e != range.second; ++e) {
+      const NgsimTrack& other = tracks_[static_cast<std::size_t>(e->track)];
+      if (other.vehicle_id != tracks_[track].vehicle_id) out.push_back(&other.records[static_cast<std::size_t>(e->sample)]);
+    }
+    return out;
+  };
+}
+
 LaneChangeTrainingData BuildLaneChangeTrainingData(const std::vector<NgsimTrack>& tracks,
                                                    const LaneChangeTrainingDataOptions& options) {
   options.Validate();
@@ -125,10 +181,12 @@ LaneChangeTrainingData BuildLaneChangeTrainingData(const std::vector<NgsimTrack>
   ids.reserve(tracks.size());
   for (const NgsimTrack& t : tracks) ids.push_back(t.vehicle_id);
   const std::vector<Split> splits = SplitByVehicleId(ids, options.protocol);
+  const SimultaneousTracks simultaneous(tracks, options.protocol.frame_period_s);
   LaneChangeTrainingData all;
   for (std::size_t i = 0; i < tracks.size(); ++i) {
     if (tracks[i].records.size() < 2) continue;
-    LaneChangeTrainingData one = LaneChangeExamplesOfTrack(ToLateralTrack(tracks[i]), static_cast<int>(splits[i]), options);
+    const SimultaneousRecords others = simultaneous.Of(i);
+    LaneChangeTrainingData one = LaneChangeExamplesOfTrack(ToLateralTrack(tracks[i]), static_cast<int>(splits[i]), options, others);
     all.changes += one.changes;
     all.dropped_short_history += one.dropped_short_history;
     for (LaneChangeExample& e : one.examples) all.examples.push_back(std::move(e));

@@ -117,13 +117,14 @@ LearnedPlannerComparison CompareLearnedPlanner(const std::vector<NgsimTrack>& tr
   for (const NgsimTrack& t : tracks) ids.push_back(t.vehicle_id);
   const std::vector<Split> splits = SplitByVehicleId(ids, o.data.protocol);
   const double dt = o.sample_step_s;
+  const SimultaneousTracks simultaneous(tracks, o.data.protocol.frame_period_s);
   LearnedPlannerComparison out;
   for (std::size_t ti = 0; ti < tracks.size(); ++ti) {
     if (o.split >= 0 && static_cast<int>(splits[ti]) != o.split) continue;
     if (tracks[ti].records.size() < 2) continue;
     const LateralTrack lt = ToLateralTrack(tracks[ti]);
     const DetectionResult d = DetectLaneChanges(lt, o.data.detector);
-    const LaneChangeTrainingData ex = LaneChangeExamplesOfTrack(lt, static_cast<int>(splits[ti]), o.data);
+    const LaneChangeTrainingData ex = LaneChangeExamplesOfTrack(lt, static_cast<int>(splits[ti]), o.data, simultaneous.Of(ti));
     out.changes += ex.changes;
     out.without_window += ex.dropped_short_history;
     for (const LaneChangeExample& e : ex.examples) {
@@ -137,7 +138,8 @@ LearnedPlannerComparison CompareLearnedPlanner(const std::vector<NgsimTrack>& tr
       r.start_time_s = e.start_time_s;
       r.direction = e.direction;
       r.lane_width_m = e.lane_width_m;
-      r.leader = !e.neighbours.empty();
+      r.leader = std::any_of(e.neighbours.begin(), e.neighbours.end(),
+                             [](const LaneChangeNeighbour& n) { return n.lane == LaneChangeNeighbour::Lane::kSource; });
       // The driver: the smoothed track from the start, held after the end.
       const auto driver_y = [&](double t) {
         const double s = std::min(static_cast<double>(h.start_index) + std::min(t, e.duration_s) / lt.dt_s,

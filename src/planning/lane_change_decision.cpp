@@ -181,28 +181,37 @@ std::shared_ptr<const LaneChangeManoeuvre> LaneChangeDecision::PlanLearned(const
   return nullptr;
 }
 
-// The ego's speed, acceleration, lateral position and speed and its own-lane leader at this
-// step (the features of LaneChangeExample that do not depend on the change's target).
+// The ego's speed, acceleration, lateral position and speed, its own-lane leader and the leaders
+// and followers of the lanes beside it at this step (the features of LaneChangeExample; the
+// target lane's are chosen from the sides once a change's direction is known).
 void LaneChangeDecision::RecordPast(const DecisionInput& in, const std::vector<VehicleTrack>& predicted) {
-  PastSample p{};
+  PastSample p;
   p.t_s = in.time_s;
   const double c = std::cos(in.ego.heading_rad), s = std::sin(in.ego.heading_rad);
   p.speed_mps = in.ego.vx_mps * c - in.ego.vy_mps * s;  // road-frame dx/dt, as the data's smoothed speed
   p.vy_mps = in.ego.vx_mps * s + in.ego.vy_mps * c;
   p.accel_mps2 = in.last_accel_mps2;
   p.y_m = in.ego.y_m;
-  p.leader = false;
   const int lane = road_.LaneAt(in.ego.y_m);
-  double nearest = std::numeric_limits<double>::infinity();
+  const int side_lane[2] = {road_.LaneAt(in.ego.y_m + road_.lane_width_m()), road_.LaneAt(in.ego.y_m - road_.lane_width_m())};
+  const auto nearer = [](PastNeighbour& n, double gap_m, double relative_speed_mps) {
+    if (n.present && gap_m >= n.gap_m) return;
+    n = {true, gap_m, relative_speed_mps};
+  };
   for (const VehicleTrack& o : predicted) {
     const TrajectoryPoint q = o.trajectory.Sample(in.time_s);
-    const double dx = q.x_m - in.ego.x_m;
-    if (dx <= 0.0 || dx >= nearest || road_.LaneAt(q.y_m) != lane) continue;
-    nearest = dx;
-    p.leader = true;
-    // Front to front, as NGSIM's space headway the planner was trained on.
-    p.leader_gap_m = dx + 0.5 * (o.geometry.length_m - in.ego_geometry.length_m);
-    p.leader_relative_speed_mps = q.speed_mps - p.speed_mps;
+    // Front to front, as NGSIM's positions and space headway the planner was trained on.
+    const double dx = q.x_m - in.ego.x_m + 0.5 * (o.geometry.length_m - in.ego_geometry.length_m);
+    const double dv = q.speed_mps - p.speed_mps;
+    const int at = road_.LaneAt(q.y_m);
+    if (at == lane && q.x_m > in.ego.x_m) nearer(p.leader, dx, dv);
+    for (int k = 0; k < 2; ++k) {
+      if (side_lane[k] == 0 || at != side_lane[k] || side_lane[k] == lane) continue;
+      if (dx > 0.0)
+        nearer(p.side_leader[k], dx, dv);
+      else
+        nearer(p.side_follower[k], -dx, dv);
+    }
   }
   past_.push_back(p);
   const LstmPlannerArchitecture& a = learned_->architecture;
@@ -231,10 +240,13 @@ LaneChangeExample LaneChangeDecision::Situation(double now_s, double target_y_m)
     f[kLcAccel] = q->accel_mps2;
     f[kLcTargetOffset] = dir * (q->y_m - target_y_m);
     f[kLcLateralSpeed] = dir * q->vy_mps;
-    f[kLcLeaderPresent] = q->leader ? 1.0 : 0.0;
-    f[kLcLeaderGap] = q->leader ? std::min(q->leader_gap_m, kLcMaxGap_m) : kLcMaxGap_m;
-    f[kLcLeaderRelativeSpeed] = q->leader ? q->leader_relative_speed_mps : 0.0;
+    SetLaneChangeNeighbourFeatures(f, kLcLeaderPresent, q->leader.present, q->leader.gap_m, q->leader.relative_speed_mps);
     f[kLcLaneWidth] = e.lane_width_m;
+    const int side = dir > 0.0 ? 0 : 1;
+    const PastNeighbour& tl = q->side_leader[side];
+    const PastNeighbour& tf = q->side_follower[side];
+    SetLaneChangeNeighbourFeatures(f, kLcTargetLeaderPresent, tl.present, tl.gap_m, tl.relative_speed_mps);
+    SetLaneChangeNeighbourFeatures(f, kLcTargetFollowerPresent, tf.present, tf.gap_m, tf.relative_speed_mps);
   }
   return e;
 }

@@ -81,8 +81,10 @@ LstmPlannerNormalisation ComputePlannerNormalisation(const std::vector<const Lan
   const double m = static_cast<double>(train.size());
   for (int f = 0; f < F; ++f) {
     const double mean = s[f] / count;
+    const double sd = std::sqrt(std::max(0.0, ss[f] / count - mean * mean));
     n.input_mean.push_back(mean);
-    n.input_std.push_back(std::max(1e-3, std::sqrt(std::max(0.0, ss[f] / count - mean * mean))));
+    n.input_std.push_back(std::max(1e-3, sd));
+    n.input_used.push_back(sd >= kConstantInputStd * std::max(1.0, std::abs(mean)));
   }
   for (int o = 0; o < O; ++o) {
     const double mean = so[o] / m;
@@ -300,6 +302,7 @@ void SaveLstmLaneChangePlanner(const LstmLaneChangePlannerModel& model, const st
                              {"features", kLaneChangeFeatureCount},
                              {"feature_names", std::vector<std::string>(LaneChangeFeatureNames().begin(), LaneChangeFeatureNames().end())}};
   content["normalisation"] = {{"input_mean", model.normalisation.input_mean}, {"input_std", model.normalisation.input_std},
+                              {"input_used", model.normalisation.input_used},
                               {"output_mean", model.normalisation.output_mean}, {"output_std", model.normalisation.output_std}};
   content["safety"] = {{"weight", s.weight}, {"smoothing_m", s.smoothing_m}, {"occupancy_width", s.occupancy_width},
                        {"timing", ToString(s.timing)},
@@ -332,7 +335,8 @@ LstmLaneChangePlannerModel LoadLstmLaneChangePlanner(const std::string& path) {
       return static_cast<int>(v.get<long long>());
     };
     if (integer("features") != kLaneChangeFeatureCount)
-      throw InputError(path, 0, "architecture.features must be " + std::to_string(kLaneChangeFeatureCount));
+      throw InputError(path, 0, "architecture.features must be " + std::to_string(kLaneChangeFeatureCount) +
+                                    " (a file of 8 predates the target lane's inputs: train it again)");
     m.architecture.window_steps = integer("window_steps");
     m.architecture.profile_points = integer("profile_points");
     m.architecture.hidden = integer("hidden");
@@ -342,6 +346,12 @@ LstmLaneChangePlannerModel LoadLstmLaneChangePlanner(const std::string& path) {
     const std::size_t F = kLaneChangeFeatureCount, O = static_cast<std::size_t>(m.architecture.outputs());
     m.normalisation.input_mean = FiniteVector(n.at("input_mean"), F, "normalisation.input_mean", path);
     m.normalisation.input_std = FiniteVector(n.at("input_std"), F, "normalisation.input_std", path);
+    const json& used = n.at("input_used");
+    if (!used.is_array() || used.size() != F) throw InputError(path, 0, "normalisation.input_used must be an array of " + std::to_string(F) + " booleans");
+    for (const json& u : used) {
+      if (!u.is_boolean()) throw InputError(path, 0, "normalisation.input_used must hold booleans, got " + u.dump());
+      m.normalisation.input_used.push_back(u.get<bool>());
+    }
     m.normalisation.output_mean = FiniteVector(n.at("output_mean"), O, "normalisation.output_mean", path);
     m.normalisation.output_std = FiniteVector(n.at("output_std"), O, "normalisation.output_std", path);
     for (double v : m.normalisation.input_std)

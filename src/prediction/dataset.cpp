@@ -103,14 +103,19 @@ std::vector<LaneChange> DetectLaneChanges(const NgsimTrack& track, const Protoco
   return out;
 }
 
+long long RecordingScene(const NgsimTrack& track, double frame_period_s) {
+  const auto& r = track.records;
+  if (r.empty() || r.front().global_time_ms < 0) return 0;
+  return std::llround(static_cast<double>(r.front().global_time_ms) / (1000.0 * frame_period_s)) - r.front().frame;
+}
+
 ProcessedTrack ProcessTrack(const NgsimTrack& track, const ProtocolOptions& options) {
   ProcessedTrack out;
   out.vehicle_id = track.vehicle_id;
   out.geometry = track.geometry;
   out.changes = DetectLaneChanges(track, options);
   const auto& r = track.records;
-  if (!r.empty() && r.front().global_time_ms >= 0)
-    out.scene = std::llround(static_cast<double>(r.front().global_time_ms) / (1000.0 * options.frame_period_s)) - r.front().frame;
+  out.scene = RecordingScene(track, options.frame_period_s);
   const long w = std::max<long>(1, std::lround(options.heading_window_s / options.frame_period_s));
   const double dt = static_cast<double>(w) * options.frame_period_s;
   out.samples.reserve(r.size() / options.frame_stride + 1);

@@ -95,12 +95,25 @@ void SceneNeighbours::Features(std::size_t target, const Highway& highway, const
   NeighbourFeatures(histories_[target].data(), steps_, candidates, highway, options, out);
 }
 
-FrameIndex::FrameIndex(const Dataset& data) : data_(data) {
+FrameIndex::FrameIndex(const Dataset& data) : data_(&data) {
   for (std::size_t t = 0; t < data.tracks.size(); ++t) {
     const ProcessedTrack& tr = data.tracks[t];
     for (std::size_t k = 0; k < tr.frames.size(); ++k)
       entries_.push_back({tr.scene, tr.frames[k], static_cast<int>(t), static_cast<int>(k)});
   }
+  Sort();
+}
+
+FrameIndex::FrameIndex(const std::vector<NgsimTrack>& tracks, double frame_period_s) {
+  for (std::size_t t = 0; t < tracks.size(); ++t) {
+    const long long scene = RecordingScene(tracks[t], frame_period_s);
+    for (std::size_t k = 0; k < tracks[t].records.size(); ++k)
+      entries_.push_back({scene, tracks[t].records[k].frame, static_cast<int>(t), static_cast<int>(k)});
+  }
+  Sort();
+}
+
+void FrameIndex::Sort() {
   std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
     if (a.scene != b.scene) return a.scene < b.scene;
     if (a.frame != b.frame) return a.frame < b.frame;
@@ -109,7 +122,12 @@ FrameIndex::FrameIndex(const Dataset& data) : data_(data) {
 }
 
 std::pair<const FrameIndex::Entry*, const FrameIndex::Entry*> FrameIndex::At(int track, int sample) const {
-  const Entry key{data_.tracks[track].scene, data_.tracks[track].frames[sample], 0, 0};
+  if (!data_) throw std::logic_error("FrameIndex::At(track, sample) needs an index over a Dataset");
+  return AtFrame(data_->tracks[track].scene, data_->tracks[track].frames[sample]);
+}
+
+std::pair<const FrameIndex::Entry*, const FrameIndex::Entry*> FrameIndex::AtFrame(long long scene, long frame) const {
+  const Entry key{scene, frame, 0, 0};
   const auto less = [](const Entry& a, const Entry& b) { return a.scene != b.scene ? a.scene < b.scene : a.frame < b.frame; };
   const auto r = std::equal_range(entries_.begin(), entries_.end(), key, less);
   return {entries_.data() + (r.first - entries_.begin()), entries_.data() + (r.second - entries_.begin())};

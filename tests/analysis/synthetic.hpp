@@ -8,6 +8,7 @@
 #include <random>
 
 #include "safelane/analysis/lane_change_detection.hpp"
+#include "safelane/prediction/ngsim.hpp"
 
 namespace safelane::test {
 
@@ -57,6 +58,25 @@ inline double FirstCrossing(const std::function<double(double)>& f, double level
   for (double t = from; t < to; t += 1e-3)
     if (f(t) >= level) return t;
   return to;
+}
+
+// A reader's track of a synthetic one: frames 0.. of recording `scene_ms` (its Global_Time origin).
+inline NgsimTrack ToReaderTrack(const LateralTrack& lt, int id, long long scene_ms) {
+  NgsimTrack t;
+  t.vehicle_id = id;
+  for (std::size_t i = 0; i < lt.size(); ++i) {
+    NgsimRecord r;
+    r.vehicle_id = id;
+    r.frame = static_cast<long>(i);
+    r.global_time_ms = scene_ms + 100 * static_cast<long long>(i);
+    r.x_m = lt.x_m[i];
+    r.y_m = lt.y_m[i];
+    r.speed_mps = lt.speed_mps[i];
+    r.gap_m = lt.gap_m[i];
+    r.lane = lt.lane[i];
+    t.records.push_back(r);
+  }
+  return t;
 }
 
 }  // namespace safelane::test

@@ -11,32 +11,15 @@
 using namespace safelane;
 using safelane::test::MakeTrack;
 using safelane::test::Quintic;
+using safelane::test::ToReaderTrack;
 
-namespace {
-
-NgsimTrack ToNgsim(const LateralTrack& lt, int id) {
-  NgsimTrack t;
-  t.vehicle_id = id;
-  for (std::size_t i = 0; i < lt.size(); ++i) {
-    NgsimRecord r;
-    r.vehicle_id = id;
-    r.frame = static_cast<long>(i);
-    r.x_m = lt.x_m[i];
-    r.y_m = lt.y_m[i];
-    r.speed_mps = lt.speed_mps[i];
-    r.lane = lt.lane[i];
-    t.records.push_back(r);
-  }
-  return t;
-}
-
-}  // namespace
 
 TEST_CASE("learned planner comparison: an LSTM that plans the driver's change matches the driver", "[lc_compare]") {
   const Quintic q{10.0, 5.0, 3.5};
   const LateralTrack lt = MakeTrack(30.0, 20.0, [q](double t) { return q.Y(t); });
   std::vector<NgsimTrack> tracks;
-  for (int v = 1; v <= 3; ++v) tracks.push_back(ToNgsim(lt, v));
+  // Three recordings, not three cars side by side (each would be the others' target-lane neighbour).
+  for (int v = 1; v <= 3; ++v) tracks.push_back(ToReaderTrack(lt, v, 3'600'000LL * v));
   LearnedPlannerComparisonOptions o;
   o.split = -1;
   const LaneChangeTrainingData data = LaneChangeExamplesOfTrack(ToLateralTrack(tracks[0]), 0, o.data);
@@ -49,6 +32,7 @@ TEST_CASE("learned planner comparison: an LSTM that plans the driver's change ma
   const int K = m.architecture.profile_points;
   m.normalisation.input_mean.assign(kLaneChangeFeatureCount, 0.0);
   m.normalisation.input_std.assign(kLaneChangeFeatureCount, 1.0);
+  m.normalisation.input_used.assign(kLaneChangeFeatureCount, true);
   m.normalisation.output_mean = e.lateral_fraction;
   m.normalisation.output_mean.insert(m.normalisation.output_mean.end(), e.longitudinal_residual_m.begin(), e.longitudinal_residual_m.end());
   m.normalisation.output_mean.push_back(e.duration_s);

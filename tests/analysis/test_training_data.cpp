@@ -1,8 +1,10 @@
 // The training data of the learned lane-change planner (analysis/lane_change_training_data.hpp)
 // on hand-made tracks: a clean minimum-jerk change at constant speed behind a leader that pulls
 // away at a constant rate, a track without a change, a change too early in its track for a
-// window, and the split by vehicle id.
+// window, the target lane's vehicles from other tracks of the same frames, and the split by
+// vehicle id.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <set>
 
 #include "safelane/analysis/lane_change_training_data.hpp"
@@ -11,6 +13,7 @@
 using namespace safelane;
 using safelane::test::MakeTrack;
 using safelane::test::Quintic;
+using safelane::test::ToReaderTrack;
 
 namespace {
 
@@ -23,7 +26,55 @@ LateralTrack CleanChange(double t1_s = 10.0) {
   return tr;
 }
 
+// A vehicle keeping lateral position y at `speed_mps`, `dx0_m` ahead of the ego's front at t = 0.
+LateralTrack Keeping(double y_m, double speed_mps, double dx0_m) {
+  LateralTrack tr = MakeTrack(30.0, speed_mps, [y_m](double) { return y_m; });
+  for (double& x : tr.x_m) x += dx0_m;
+  return tr;
+}
+
 }  // namespace
+
+TEST_CASE("training data: the target lane's leader and follower come from the same recording's frames", "[lc_data]") {
+  constexpr long long kScene = 1'000'000'000;
+  std::vector<NgsimTrack> tracks = {
+      ToReaderTrack(CleanChange(), 1, kScene),
+      ToReaderTrack(Keeping(3.5, kSpeed + 2.0, 25.0), 2, kScene),    // target-lane leader, 2 m/s faster
+      ToReaderTrack(Keeping(3.5, kSpeed - 1.0, -15.0), 3, kScene),   // target-lane follower, 1 m/s slower
+      ToReaderTrack(Keeping(3.5, kSpeed, 60.0), 4, kScene),          // ahead of the leader: not the nearest
+      ToReaderTrack(Keeping(0.0, kSpeed, 10.0), 5, kScene),          // in the source lane: not the target's
+      ToReaderTrack(Keeping(3.5, kSpeed, 5.0), 6, kScene + 3'600'000),  // another recording: not there
+  };
+  const LaneChangeTrainingData d = BuildLaneChangeTrainingData(tracks);
+  const auto ego = std::find_if(d.examples.begin(), d.examples.end(), [](const LaneChangeExample& e) { return e.vehicle_id == 1; });
+  REQUIRE(ego != d.examples.end());
+  const LaneChangeExample& e = *ego;
+  const std::size_t i0 = DetectLaneChanges(ToLateralTrack(tracks[0]), {}).changes.at(0).start_index;
+  const int last = e.window_steps() - 1;
+  for (int s = 0; s <= last; ++s) {
+    const double t = 0.1 * static_cast<double>(i0 - static_cast<std::size_t>((last - s) * 2));
+    CHECK(e.Feature(s, kLcTargetLeaderPresent) == 1.0);
+    CHECK(e.Feature(s, kLcTargetLeaderGap) == Approx(25.0 + 2.0 * t).margin(1e-9));
+    CHECK(e.Feature(s, kLcTargetLeaderRelativeSpeed) == Approx(2.0).margin(1e-12));
+    CHECK(e.Feature(s, kLcTargetFollowerPresent) == 1.0);
+    CHECK(e.Feature(s, kLcTargetFollowerGap) == Approx(15.0 + 1.0 * t).margin(1e-9));
+    CHECK(e.Feature(s, kLcTargetFollowerRelativeSpeed) == Approx(-1.0).margin(1e-12));
+    CHECK(e.Feature(s, kLcLeaderPresent) == 1.0);  // the gap column, as before
+  }
+  // The safety penalty's vehicles at the start: the source leader and the target lane's two.
+  REQUIRE(e.neighbours.size() == 3);
+  CHECK(e.neighbours[0].lane == LaneChangeNeighbour::Lane::kSource);
+  const double t0 = 0.1 * static_cast<double>(i0);
+  CHECK(e.neighbours[1].lane == LaneChangeNeighbour::Lane::kTarget);
+  CHECK(e.neighbours[1].ahead);
+  CHECK(e.neighbours[1].gap_m == Approx(25.0 + 2.0 * t0).margin(1e-9));
+  CHECK(e.neighbours[1].speed_mps == Approx(kSpeed + 2.0).margin(1e-12));
+  CHECK(e.neighbours[1].length_m == LaneChangeTrainingDataOptions{}.leader_length_m);  // the data has no length
+  CHECK(e.neighbours[2].lane == LaneChangeNeighbour::Lane::kTarget);
+  CHECK_FALSE(e.neighbours[2].ahead);
+  CHECK(e.neighbours[2].gap_m == Approx(-(15.0 + 1.0 * t0)).margin(1e-9));
+  CHECK(e.neighbours[2].speed_mps == Approx(kSpeed - 1.0).margin(1e-12));
+}
 
 TEST_CASE("training data: a clean lane change gives its window and profile", "[lc_data]") {
   const LateralTrack tr = CleanChange();
@@ -54,6 +105,8 @@ TEST_CASE("training data: a clean lane change gives its window and profile", "[l
     CHECK(e.Feature(s, kLcLeaderGap) == Approx(kGap0 + kGapRate * 0.1 * static_cast<double>(i)).margin(1e-9));
     CHECK(e.Feature(s, kLcLeaderRelativeSpeed) == Approx(kGapRate).margin(1e-9));
     CHECK(e.Feature(s, kLcLaneWidth) == e.lane_width_m);
+    CHECK(e.Feature(s, kLcTargetLeaderPresent) == 0.0);  // no other track given
+    CHECK(e.Feature(s, kLcTargetFollowerGap) == kLcMaxGap_m);
     // Before the start the vehicle is (nearly) still in the source lane: offset ~ -W, slow laterally.
     CHECK(e.Feature(s, kLcTargetOffset) == Approx(-e.lane_width_m).margin(0.05));
     CHECK(std::abs(e.Feature(s, kLcLateralSpeed)) <= o.detector.lateral_speed_threshold_mps + 1e-12);
@@ -110,18 +163,7 @@ TEST_CASE("training data: the split is the protocol's by vehicle id and disjoint
   std::vector<int> ids;
   for (int v = 1; v <= 20; ++v) {
     const LateralTrack lt = CleanChange(8.0 + 0.3 * v);
-    NgsimTrack t;
-    t.vehicle_id = 100 + 7 * v;
-    for (std::size_t i = 0; i < lt.size(); ++i) {
-      NgsimRecord r;
-      r.vehicle_id = t.vehicle_id;
-      r.frame = static_cast<long>(i);
-      r.x_m = lt.x_m[i];
-      r.y_m = lt.y_m[i];
-      r.speed_mps = lt.speed_mps[i];
-      r.lane = lt.lane[i];
-      t.records.push_back(r);
-    }
+    NgsimTrack t = ToReaderTrack(lt, 100 + 7 * v, 3'600'000LL * v);
     ids.push_back(t.vehicle_id);
     tracks.push_back(std::move(t));
   }

@@ -146,3 +146,35 @@ TEST_CASE("the decision layer's planner switch: the learned planner's plan or th
   CHECK_THROWS_WITH(LaneChangeDecision(o, LaneChangePlannerParameters{}, road, 4.0),
                     Catch::Contains("lc_planner_model") && Catch::Contains("no-such-planner"));
 }
+
+TEST_CASE("the learned planner's situation window holds the target lane's leader and follower", "[unit][planning]") {
+  const Highway road;  // lane 1 right (y = -3.75), lane 2 (y = 0), lane 3 left (y = 3.75)
+  DecisionInput in;
+  in.ego.x_m = 100.0;
+  in.ego.vx_mps = 25.0;
+  in.ego_geometry.length_m = 4.5;
+  in.target_lane = 2;  // keep the lane: only the recorded past is looked at
+  in.desired_speed_mps = 25.0;
+  LaneChangeDecisionOptions o;
+  o.lane_change_planner = LaneChangePlannerKind::kLstm;
+  LaneChangeDecision decision(o, LaneChangePlannerParameters{}, road, 4.0);
+  decision.Decide(in, {Vehicle(1, 140.0, road.LaneCenterY(3), 27.0), Vehicle(2, 80.0, road.LaneCenterY(3), 24.0),
+                       Vehicle(3, 190.0, road.LaneCenterY(3), 25.0), Vehicle(4, 130.0, road.LaneCenterY(1), 22.0),
+                       Vehicle(5, 120.0, road.LaneCenterY(2), 25.0, 12.0)});
+  const LaneChangeExample left = decision.Situation(0.0, road.LaneCenterY(3));
+  const int last = left.window_steps() - 1;
+  // Front to front (equal lengths: the centres' distance); the nearest of each lane and side.
+  CHECK(left.Feature(last, kLcTargetLeaderPresent) == 1.0);
+  CHECK(left.Feature(last, kLcTargetLeaderGap) == Approx(40.0).margin(1e-9));
+  CHECK(left.Feature(last, kLcTargetLeaderRelativeSpeed) == Approx(2.0).margin(1e-9));
+  CHECK(left.Feature(last, kLcTargetFollowerPresent) == 1.0);
+  CHECK(left.Feature(last, kLcTargetFollowerGap) == Approx(20.0).margin(1e-9));
+  CHECK(left.Feature(last, kLcTargetFollowerRelativeSpeed) == Approx(-1.0).margin(1e-9));
+  // The own lane's leader, a 12 m truck: its front is 20 + 3.75 m ahead of the ego's.
+  CHECK(left.Feature(last, kLcLeaderGap) == Approx(23.75).margin(1e-9));
+  const LaneChangeExample right = decision.Situation(0.0, road.LaneCenterY(1));
+  CHECK(right.Feature(last, kLcTargetLeaderGap) == Approx(30.0).margin(1e-9));
+  CHECK(right.Feature(last, kLcTargetLeaderRelativeSpeed) == Approx(-3.0).margin(1e-9));
+  CHECK(right.Feature(last, kLcTargetFollowerPresent) == 0.0);
+  CHECK(right.Feature(last, kLcTargetFollowerGap) == kLcMaxGap_m);
+}

@@ -259,6 +259,26 @@ TEST_CASE("lstm planner: the safety weight lowers the learned plans' violation",
   CHECK(v_safe < 0.8 * v_plain);
 }
 
+TEST_CASE("lstm planner: an input constant over the training set is not used", "[lstm_planner]") {
+  // As the target lane's vehicles would be in data that never has them: the network's weights on
+  // such an input are never trained, so a value it has not seen must not move the plan.
+  TinySet s;
+  const auto set_feature = [&](LaneChangeExample& e, int f, double v) {
+    for (int st = 0; st < e.window_steps(); ++st) e.window[static_cast<std::size_t>(st * kLaneChangeFeatureCount + f)] = v;
+  };
+  for (LaneChangeExample& e : s.train) set_feature(e, kLcTargetLeaderGap, kLcMaxGap_m);
+  const LstmLaneChangePlannerModel m = TrainLstmLaneChangePlanner(Pointers(s.train), Pointers(s.val), s.Options(1, 0.05));
+  for (int f = 0; f < kLaneChangeFeatureCount; ++f) CHECK(m.normalisation.input_used[f] == (f != kLcTargetLeaderGap));
+  LaneChangeExample probe = s.val[0];
+  set_feature(probe, kLcTargetLeaderGap, 20.0);
+  const LearnedLaneChangePlan seen = PlanWithLstm(m, s.val[0]), unseen = PlanWithLstm(m, probe);
+  CHECK(unseen.duration_s == seen.duration_s);
+  CHECK(unseen.lateral_fraction == seen.lateral_fraction);
+  // A used input does move it (the check above is not vacuous).
+  set_feature(probe, kLcLeaderGap, 20.0);
+  CHECK(PlanWithLstm(m, probe).lateral_fraction != seen.lateral_fraction);
+}
+
 TEST_CASE("lstm planner: the model file round trip and its checks", "[lstm_planner]") {
   const TinySet s;
   const auto tr = Pointers(s.train), va = Pointers(s.val);
@@ -294,6 +314,15 @@ TEST_CASE("lstm planner: the model file round trip and its checks", "[lstm_plann
   REQUIRE(tm != std::string::npos);
   WriteModelFileContent(path, content.substr(0, tm) + "\"timing\":\"later\"" + content.substr(tm + 17));
   CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("safety.timing") && Catch::Contains("'later'"));
+  const std::size_t used = content.find("\"input_used\":[true");
+  REQUIRE(used != std::string::npos);
+  WriteModelFileContent(path, content.substr(0, used) + "\"input_used\":[1" + content.substr(used + 18));
+  CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("normalisation.input_used must hold booleans"));
+  const std::size_t features = content.find("\"features\":");
+  REQUIRE(features != std::string::npos);
+  const std::size_t fend = content.find_first_of(",}", features);
+  WriteModelFileContent(path, content.substr(0, features) + "\"features\":8" + content.substr(fend));
+  CHECK_THROWS_WITH(LoadLstmLaneChangePlanner(path), Catch::Contains("architecture.features must be 14") && Catch::Contains("train it again"));
   SaveLstmLaneChangePlanner(m, path);
   // A changed byte of the content: checksum mismatch.
   std::string text;

@@ -9,22 +9,27 @@
 // smoothing as the detected starts, ends and comfort figures); the leader's relative speed is
 // the central difference of the recorded gap over +- leader_rate_window_s.
 //
-// What the metric NGSIM subset cannot give (it holds only sampled vehicles and drops the
-// Preceding/Following ids, lengths and widths; its README): the target lane's lead and lag
-// vehicles, any vehicle beside the ego, the leader's length and identity (a change of leader
-// shows only as a jump of the gap), and the ego's own size. An example built from it therefore
-// has at most one neighbour, the source lane's leader at the start, of length
-// `leader_length_m`; the ego has the subset's default size (ToLateralTrack).
+// The target lane's leader and follower (the nearest vehicles of the target lane, by the data's
+// lane numbers, ahead of and behind the ego's front) come from the other tracks of the same
+// recording at the same frame (FrameIndex of prediction/neighbour_grid.hpp): in the simulation's
+// data set every vehicle is there; the metric NGSIM subset holds only sampled vehicles and drops
+// the Preceding/Following ids, lengths and widths (its README), so there they are present only
+// where another sampled vehicle is, a change of leader shows only as a jump of the gap, and the ego has the subset's
+// default size (ToLateralTrack). A vehicle without a length in the data has `leader_length_m`.
+// The safety penalty's neighbours are the source lane's leader (from the gap column) and the
+// target lane's leader and follower within kLcMaxGap_m, at the start.
 //
 // Split: the prediction protocol's split by vehicle id (SplitByVehicleId of
 // prediction/dataset.hpp over all tracks' ids), so a vehicle is in the same split for the
 // predictors and for the planner, and the splits share no vehicle.
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "safelane/analysis/lane_change_detection.hpp"
 #include "safelane/planning/lane_change_example.hpp"
 #include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/neighbour_grid.hpp"
 
 namespace safelane {
 
@@ -48,9 +53,27 @@ struct LaneChangeTrainingData {
   std::vector<int> Select(int split) const;
 };
 
-/// The examples of the changes DetectLaneChanges finds in `track`, all marked `split`.
+/// The other vehicles' records at the same instant as record i of a track (empty: none known).
+using SimultaneousRecords = std::function<std::vector<const NgsimRecord*>(std::size_t i)>;
+
+/// The other tracks' records at each record of tracks[i] (the same recording and frame; a
+/// FrameIndex over all tracks, built once).
+class SimultaneousTracks {
+ public:
+  SimultaneousTracks(const std::vector<NgsimTrack>& tracks, double frame_period_s);
+  SimultaneousRecords Of(std::size_t track) const;
+
+ private:
+  const std::vector<NgsimTrack>& tracks_;
+  double frame_period_s_;
+  FrameIndex index_;
+};
+
+/// The examples of the changes DetectLaneChanges finds in `track`, all marked `split`; the
+/// target lane's vehicles from `others` when given.
 LaneChangeTrainingData LaneChangeExamplesOfTrack(const LateralTrack& track, int split,
-                                                 const LaneChangeTrainingDataOptions& options = {});
+                                                 const LaneChangeTrainingDataOptions& options = {},
+                                                 const SimultaneousRecords& others = {});
 
 /// The examples of every track, split by vehicle id. Throws InvalidParameter on invalid options.
 LaneChangeTrainingData BuildLaneChangeTrainingData(const std::vector<NgsimTrack>& tracks,

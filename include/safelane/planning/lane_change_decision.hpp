@@ -192,6 +192,9 @@ class LaneChangeDecision {
   int aborts() const { return aborts_; }
   /// The learned planner's model file (kLstm), else "".
   const std::string& lc_planner_model_file() const { return learned_file_; }
+  /// The learned planner's situation window (LaneChangeExample::window) of a change from now to
+  /// `target_y_m`, from the steps Decide has recorded (kLstm; at least one Decide before).
+  LaneChangeExample Situation(double now_s, double target_y_m) const;
   const LaneChangeDecisionOptions& options() const { return options_; }
   const SafeDistanceModel& safe_distance_model() const { return planner_.safe_distance_model(); }
   /// How far the plant may stray beyond a planned Y bound before its body counts as in the next
@@ -217,13 +220,18 @@ class LaneChangeDecision {
   std::shared_ptr<const LaneChangeManoeuvre> PlanLearned(const DecisionInput& in, const LaneChangeRequest& request,
                                                          const std::vector<VehicleTrack>& predicted, DecisionRecord& r);
   /// One sample of the ego's recent past for the learned planner's situation window.
+  struct PastNeighbour {
+    bool present = false;
+    double gap_m = 0.0, relative_speed_mps = 0.0;  ///< front to front, |gap| (its speed - own speed)
+  };
   struct PastSample {
-    double t_s, speed_mps, accel_mps2, y_m, vy_mps, leader_gap_m, leader_relative_speed_mps;
-    bool leader;
+    double t_s = 0.0, speed_mps = 0.0, accel_mps2 = 0.0, y_m = 0.0, vy_mps = 0.0;
+    PastNeighbour leader;
+    /// The leaders and followers of the lanes to the left (+y, index 0) and to the right (1):
+    /// the target lane's, once a change's direction is known.
+    PastNeighbour side_leader[2], side_follower[2];
   };
   void RecordPast(const DecisionInput& in, const std::vector<VehicleTrack>& predicted);
-  /// The situation window (LaneChangeExample::window) of a change from now to `target_y_m`.
-  LaneChangeExample Situation(double now_s, double target_y_m) const;
 
   LaneChangeDecisionOptions options_;
   LaneChangePlanner planner_;

@@ -26,14 +26,34 @@ enum LaneChangeFeature : int {
   kLcLeaderGap,            ///< front-to-front gap to it [m], clipped to kLcMaxGap_m (kLcMaxGap_m when none)
   kLcLeaderRelativeSpeed,  ///< its speed - own speed [m/s] (0 when none or unknown)
   kLcLaneWidth,            ///< W [m]: the lateral distance to cover
+  // The target lane's leader (nearest ahead, front to front) and follower (nearest behind) where
+  // the data has them: the simulation's traffic always, the NGSIM subset where another of its
+  // sampled vehicles is there.
+  kLcTargetLeaderPresent,            ///< 1 / 0
+  kLcTargetLeaderGap,                ///< its front minus own front [m], clipped to kLcMaxGap_m (kLcMaxGap_m when none)
+  kLcTargetLeaderRelativeSpeed,      ///< its speed - own speed [m/s] (0 when none)
+  kLcTargetFollowerPresent,          ///< 1 / 0
+  kLcTargetFollowerGap,              ///< own front minus its front [m], clipped to kLcMaxGap_m (kLcMaxGap_m when none)
+  kLcTargetFollowerRelativeSpeed,    ///< its speed - own speed [m/s] (0 when none)
   kLaneChangeFeatureCount
 };
 constexpr double kLcMaxGap_m = 100.0;
 inline const std::array<const char*, kLaneChangeFeatureCount>& LaneChangeFeatureNames() {
   static const std::array<const char*, kLaneChangeFeatureCount> names = {
       "speed_mps", "accel_mps2", "target_offset_m", "lateral_speed_mps", "leader_present",
-      "leader_gap_m", "leader_relative_speed_mps", "lane_width_m"};
+      "leader_gap_m", "leader_relative_speed_mps", "lane_width_m", "target_leader_present", "target_leader_gap_m",
+      "target_leader_relative_speed_mps", "target_follower_present", "target_follower_gap_m",
+      "target_follower_relative_speed_mps"};
   return names;
+}
+
+/// Writes one neighbour's three consecutive features from `first` (kLcLeaderPresent or a target-lane
+/// vehicle's ..Present): (1, gap clipped to kLcMaxGap_m, relative speed), or (0, kLcMaxGap_m, 0)
+/// when there is none, so that "far away" and "none" look alike to the network.
+inline void SetLaneChangeNeighbourFeatures(double* step, int first, bool present, double gap_m, double relative_speed_mps) {
+  step[first] = present ? 1.0 : 0.0;
+  step[first + 1] = present ? (gap_m < kLcMaxGap_m ? gap_m : kLcMaxGap_m) : kLcMaxGap_m;
+  step[first + 2] = present ? relative_speed_mps : 0.0;
 }
 
 /// A vehicle of the situation the planned change is checked against, at the start of the change,

@@ -105,12 +105,20 @@ struct LaneChangeSafetyPenalty {
 /// Input standardisation per feature and output standardisation per output.
 struct LstmPlannerNormalisation {
   std::vector<double> input_mean, input_std;    ///< kLaneChangeFeatureCount each
+  /// Per input: false for a feature that was constant over the training set (the target lane's
+  /// vehicles in the NGSIM subset, which has none): its input is 0 whatever its value, because
+  /// the network's weights on it were never trained and would turn an unseen value into noise.
+  std::vector<bool> input_used;
   std::vector<double> output_mean, output_std;  ///< 2K + 1 each
+  /// The network's input of feature f with value v.
+  double Input(int f, double v) const { return input_used[f] ? (v - input_mean[f]) / input_std[f] : 0.0; }
 };
 
 /// The normalisation of a training set: std floored at 1e-3 (inputs), 0.02 (lateral progress),
 /// 0.1 m (longitudinal residual) and 0.1 s (duration), so a near-constant output does not get
-/// an unbounded weight.
+/// an unbounded weight; an input constant over the training set (its std below
+/// kConstantInputStd) is not used.
+constexpr double kConstantInputStd = 1e-9;
 LstmPlannerNormalisation ComputePlannerNormalisation(const std::vector<const LaneChangeExample*>& train,
                                                      const LstmPlannerArchitecture& a);
 
@@ -129,6 +137,9 @@ PlannerBatch<T> MakePlannerBatch(const std::vector<const LaneChangeExample*>& ex
   PlannerBatch<T> b;
   const Eigen::Index B = static_cast<Eigen::Index>(examples.size());
   const int K = a.profile_points, F = kLaneChangeFeatureCount;
+  if (norm.input_mean.size() != static_cast<std::size_t>(F) || norm.input_std.size() != static_cast<std::size_t>(F) ||
+      norm.input_used.size() != static_cast<std::size_t>(F))
+    throw std::invalid_argument("lane-change planner normalisation: input_mean, input_std and input_used need one entry per feature");
   b.examples = examples;
   b.window.assign(static_cast<std::size_t>(a.window_steps), nn::Matrix<T>(F, B));
   b.target.resize(a.outputs(), B);
@@ -138,7 +149,7 @@ PlannerBatch<T> MakePlannerBatch(const std::vector<const LaneChangeExample*>& ex
       throw std::invalid_argument("lane-change example does not fit the architecture (window steps, profile points)");
     for (int s = 0; s < a.window_steps; ++s)
       for (int f = 0; f < F; ++f)
-        b.window[static_cast<std::size_t>(s)](f, j) = static_cast<T>((e.Feature(s, f) - norm.input_mean[f]) / norm.input_std[f]);
+        b.window[static_cast<std::size_t>(s)](f, j) = static_cast<T>(norm.Input(f, e.Feature(s, f)));
     for (int k = 0; k < K; ++k) {
       b.target(k, j) = static_cast<T>((e.lateral_fraction[k] - norm.output_mean[k]) / norm.output_std[k]);
       b.target(K + k, j) = static_cast<T>((e.longitudinal_residual_m[k] - norm.output_mean[K + k]) / norm.output_std[K + k]);

@@ -99,6 +99,9 @@ struct Window {
 /// Lane changes of a track from its per-frame lanes, counting a change only when the vehicle
 /// stays at least min_lane_dwell_s in each lane (shorter stays are merged into the previous lane).
 std::vector<LaneChange> DetectLaneChanges(const NgsimTrack& track, const ProtocolOptions& options);
+/// The recording a reader's track counts its frames in (ProcessedTrack::scene): Global_Time /
+/// frame period - Frame_ID of its first record; 0 without Global_Time.
+long long RecordingScene(const NgsimTrack& track, double frame_period_s);
 /// Downsampling, heading, leader speed and lane changes.
 ProcessedTrack ProcessTrack(const NgsimTrack& track, const ProtocolOptions& options);
 /// All windows of a processed track that have a full history.

@@ -104,11 +104,17 @@ class FrameIndex {
     int track = 0, sample = 0;
   };
   explicit FrameIndex(const Dataset& data);
-  /// The samples of all tracks at the frame of tracks[track].samples[sample] (itself included).
+  /// Over a reader's tracks at their full rate: Entry::sample is the index in NgsimTrack::records.
+  FrameIndex(const std::vector<NgsimTrack>& tracks, double frame_period_s);
+  /// The samples of all tracks at the frame of tracks[track].samples[sample] (itself included);
+  /// only for an index over a Dataset.
   std::pair<const Entry*, const Entry*> At(int track, int sample) const;
+  /// The samples of all tracks at `frame` of recording `scene`.
+  std::pair<const Entry*, const Entry*> AtFrame(long long scene, long frame) const;
 
  private:
-  const Dataset& data_;
+  void Sort();
+  const Dataset* data_ = nullptr;
   std::vector<Entry> entries_;  ///< sorted by scene, frame, track
 };
 

@@ -24,7 +24,7 @@ NEIGHBOUR_FEATURES = 4  # presence, relative x, relative y, relative speed
 # The learned lane-change planner's kind (include/safelane/planning/lstm_lane_change_planner.hpp):
 # the same envelope, its own content (LoadLstmLaneChangePlanner).
 PLANNER_KIND = "lc-planner"
-PLANNER_FEATURES = 8  # kLaneChangeFeatureCount (include/safelane/planning/lane_change_example.hpp)
+PLANNER_FEATURES = 14  # kLaneChangeFeatureCount (include/safelane/planning/lane_change_example.hpp)
 # FeatureNames() in include/safelane/prediction/dataset.hpp, in this order.
 FEATURE_NAMES = ("dx_m", "dy_m", "speed_mps", "accel_mps2", "lane_offset_m", "leader_present", "leader_gap_m",
                  "time_headway_s", "leader_rel_speed_mps")
@@ -237,7 +237,8 @@ def _validate_planner(content, path):
         if not _is_int(v) or not lo <= v <= hi:
             raise ModelFileError(path, f"lane-change planner model has invalid settings: architecture.{key} must be in [{lo}, {hi}]")
     if _field(arch, "features", "architecture", path) != PLANNER_FEATURES:
-        raise ModelFileError(path, f"architecture.features must be {PLANNER_FEATURES}")
+        raise ModelFileError(path, f"architecture.features must be {PLANNER_FEATURES} "
+                                   "(a file of 8 predates the target lane's inputs: train it again)")
     norm = _field(content, "normalisation", "content", path)
     outputs = 2 * arch["profile_points"] + 1
     for key, size in (("input_mean", PLANNER_FEATURES), ("input_std", PLANNER_FEATURES), ("output_mean", outputs),
@@ -247,6 +248,9 @@ def _validate_planner(content, path):
             raise ModelFileError(path, f"normalisation.{key} must be {size} finite numbers")
         if key.endswith("std") and not all(x > 0 for x in v):
             raise ModelFileError(path, f"normalisation.{key} must be positive")
+    used = _field(norm, "input_used", "normalisation", path)
+    if not isinstance(used, list) or len(used) != PLANNER_FEATURES or not all(isinstance(u, bool) for u in used):
+        raise ModelFileError(path, f"normalisation.input_used must be an array of {PLANNER_FEATURES} booleans")
     for key in ("name", "safety", "duration_s", "training", "metrics"):
         _field(content, key, "content", path)
     _validate_blocks(content, PLANNER_KIND, arch, path)
