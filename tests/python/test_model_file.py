@@ -159,6 +159,31 @@ def test_a_bad_model_file_is_refused_by_both_readers_naming_the_field(tmp_path, 
     assert field in run.stderr and str(bad) in run.stderr, run.stderr
 
 
+# The learned lane-change planner's files (kind lc-planner): the same envelope, its own fields.
+BAD_PLANNER_CONTENTS = [
+    ("a planner of the first version (8 inputs)", lambda c: _with(c, 8, "architecture", "features"), "architecture.features"),
+    ("input_used not booleans", lambda c: _with(c, [1] * 14, "normalisation", "input_used"), "normalisation.input_used"),
+    ("input_used too short", lambda c: _with(c, [True] * 8, "normalisation", "input_used"), "normalisation.input_used"),
+]
+
+
+@pytest.mark.parametrize("what,change,field", BAD_PLANNER_CONTENTS, ids=[b[0] for b in BAD_PLANNER_CONTENTS])
+def test_a_bad_planner_file_is_refused_by_both_readers_naming_the_field(tmp_path, what, change, field):
+    content = change(read_model_file(os.path.join(ROOT, "models", "lc-planner-ngsim.json")))
+    bad = tmp_path / f"bad-planner-{os.getpid()}.json"
+    bad.write_bytes(model_file_bytes(content))
+    with pytest.raises(ModelFileError) as python_error:
+        read_model_file(bad)
+    assert field in str(python_error.value) and str(bad) in str(python_error.value), what
+    data = os.path.join(ROOT, "tests", "prediction", "data", "subset")
+    out = tmp_path / "never.json"
+    run = subprocess.run([cli(), "analyze", "lc-planner", "--quiet", "--data", data, "--model", str(bad), "--json", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode == 3, what
+    assert field in run.stderr and str(bad) in run.stderr, run.stderr
+    assert not out.exists()
+
+
 def test_a_wrong_checksum_is_refused_by_both_readers(tmp_path):
     path = os.path.join(ROOT, "models", "lstm-sim.json")
     raw = open(path, "rb").read()

@@ -5,19 +5,21 @@
 // before the detected start and the smoothed lateral and longitudinal profile of the change
 // that follows, resampled on a fixed number of instants of its duration, with the duration.
 //
-// All positions and speeds are the detector's Savitzky-Golay smoothed series (the same
-// smoothing as the detected starts, ends and comfort figures); the leader's relative speed is
+// The ego's positions, lateral speed and acceleration are the detector's Savitzky-Golay smoothed
+// series (the same smoothing as the detected starts, ends and comfort figures); its speed and
+// the neighbours' gaps and speeds are the data's as recorded, and the leader's relative speed
 // the central difference of the recorded gap over +- leader_rate_window_s.
 //
 // The target lane's leader and follower (the nearest vehicles of the target lane, by the data's
 // lane numbers, ahead of and behind the ego's front) come from the other tracks of the same
-// recording at the same frame (FrameIndex of prediction/neighbour_grid.hpp): in the simulation's
-// data set every vehicle is there; the metric NGSIM subset holds only sampled vehicles and drops
-// the Preceding/Following ids, lengths and widths (its README), so there they are present only
-// where another sampled vehicle is, a change of leader shows only as a jump of the gap, and the ego has the subset's
-// default size (ToLateralTrack). A vehicle without a length in the data has `leader_length_m`.
-// The safety penalty's neighbours are the source lane's leader (from the gap column) and the
-// target lane's leader and follower within kLcMaxGap_m, at the start.
+// recording at the same frame (FrameIndex of prediction/neighbour_grid.hpp). In the simulation's
+// data set every vehicle is a track. The metric NGSIM subset holds only sampled vehicles and
+// drops the Preceding/Following ids, lengths and widths (its README): a target-lane vehicle is
+// seen only where it is itself a sampled vehicle, a change of leader shows only as a jump of the
+// gap, and the ego has the subset's default size (ToLateralTrack). A vehicle without a length in
+// the data has `leader_length_m`. The safety penalty's neighbours are the source lane's leader
+// (from the gap column) and the target lane's leader and follower within kLcMaxGap_m, at the
+// start.
 //
 // Split: the prediction protocol's split by vehicle id (SplitByVehicleId of
 // prediction/dataset.hpp over all tracks' ids), so a vehicle is in the same split for the

@@ -106,8 +106,8 @@ struct LaneChangeSafetyPenalty {
 struct LstmPlannerNormalisation {
   std::vector<double> input_mean, input_std;    ///< kLaneChangeFeatureCount each
   /// Per input: false for a feature that was constant over the training set (the target lane's
-  /// vehicles in the NGSIM subset, which has none): its input is 0 whatever its value, because
-  /// the network's weights on it were never trained and would turn an unseen value into noise.
+  /// vehicles in a data set that has none, say): its input is 0 whatever its value, because the
+  /// network's weights on it were never trained and would turn an unseen value into noise.
   std::vector<bool> input_used;
   std::vector<double> output_mean, output_std;  ///< 2K + 1 each
   /// The network's input of feature f with value v.
