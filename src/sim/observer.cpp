@@ -60,43 +60,16 @@ void Observer::Observe(const TrafficWorld& world) {
     if (it != histories_.end()) h = std::move(it->second);
     h.id = a.id;
     h.geometry = a.vehicle.geometry;
-    const HistorySample now = Measure(world, a);
-    if (h.samples.empty() && first && options_.backfill_at_start) {
-      for (int j = options_.history_length - 1; j >= 1; --j) {
-        HistorySample past = now;
-        const double dt = j * options_.sample_period_s;
-        past.state.t_s = t - dt;
-        past.state.x_m -= now.state.speed_mps * std::cos(now.state.heading_rad) * dt;
-        past.state.y_m -= now.state.speed_mps * std::sin(now.state.heading_rad) * dt;
-        past.state.accel_mps2 = 0.0;
-        h.samples.push_back(past);
-      }
-    }
-    h.samples.push_back(now);
-    if (static_cast<int>(h.samples.size()) > options_.history_length)
-      h.samples.erase(h.samples.begin(), h.samples.end() - options_.history_length);
+    Append(h, Measure(world, a), t, first);
     next.emplace(a.id, std::move(h));
   }
   histories_ = std::move(next);  // vehicles out of range are forgotten
   if (world.ego()) {  // the ego's own history, exact (it knows its own state): a neighbour for the social model
     HistorySample now;
     now.state = world.ego()->Point(t);
-    if (ego_.samples.empty() && first && options_.backfill_at_start) {
-      for (int j = options_.history_length - 1; j >= 1; --j) {
-        HistorySample past = now;
-        const double dt = j * options_.sample_period_s;
-        past.state.t_s = t - dt;
-        past.state.x_m -= now.state.speed_mps * std::cos(now.state.heading_rad) * dt;
-        past.state.y_m -= now.state.speed_mps * std::sin(now.state.heading_rad) * dt;
-        past.state.accel_mps2 = 0.0;
-        ego_.samples.push_back(past);
-      }
-    }
     ego_.id = 0;
     ego_.geometry = world.ego()->geometry;
-    ego_.samples.push_back(now);
-    if (static_cast<int>(ego_.samples.size()) > options_.history_length)
-      ego_.samples.erase(ego_.samples.begin(), ego_.samples.end() - options_.history_length);
+    Append(ego_, now, t, first);
   }
 }
 
@@ -108,6 +81,23 @@ PredictionScene Observer::Scene(const TrafficWorld& world) const {
   for (const auto& kv : histories_) scene.agents.push_back(kv.second);
   if (!ego_.samples.empty()) scene.ego = ego_;
   return scene;
+}
+
+void Observer::Append(AgentHistory& h, const HistorySample& now, double t_s, bool first) const {
+  if (h.samples.empty() && first && options_.backfill_at_start) {
+    for (int j = options_.history_length - 1; j >= 1; --j) {
+      HistorySample past = now;
+      const double dt = j * options_.sample_period_s;
+      past.state.t_s = t_s - dt;
+      past.state.x_m -= now.state.speed_mps * std::cos(now.state.heading_rad) * dt;
+      past.state.y_m -= now.state.speed_mps * std::sin(now.state.heading_rad) * dt;
+      past.state.accel_mps2 = 0.0;
+      h.samples.push_back(past);
+    }
+  }
+  h.samples.push_back(now);
+  if (static_cast<int>(h.samples.size()) > options_.history_length)
+    h.samples.erase(h.samples.begin(), h.samples.end() - options_.history_length);
 }
 
 }  // namespace safelane

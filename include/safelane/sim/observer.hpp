@@ -64,6 +64,9 @@ class Observer {
 
  private:
   HistorySample Measure(const TrafficWorld& world, const AgentState& a);
+  /// Appends `now`, taken at t_s, to `h` (backfilled at constant velocity first when it is the
+  /// episode's first sample and backfill_at_start is set); keeps the last history_length samples.
+  void Append(AgentHistory& h, const HistorySample& now, double t_s, bool first) const;
   ObserverOptions options_;
   SimRandom rng_;
   std::map<int, AgentHistory> histories_;
