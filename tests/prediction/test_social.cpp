@@ -33,10 +33,7 @@ constexpr std::uint64_t kSeed = 20261221;
 constexpr double kGradientRelativeTolerance = 1e-4;
 
 M Random(Eigen::Index r, Eigen::Index c, std::mt19937_64& rng, double scale = 1.0) {
-  std::uniform_real_distribution<double> u(-scale, scale);
-  M m(r, c);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = u(rng);
-  return m;
+  return test::RandomUniformMatrix(r, c, rng, scale);
 }
 
 // A batch of B samples; slot s of sample j present (mask 1) at steps >= first[s, j].

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <random>
 
 namespace safelane::test {
 
@@ -42,6 +43,15 @@ inline double MaxScaledError(const Eigen::MatrixXd& analytic, const Eigen::Matri
     for (int j = 0; j < analytic.cols(); ++j)
       worst = std::max(worst, std::abs(analytic(i, j) - numeric(i, j)) / std::max(1.0, std::abs(numeric(i, j))));
   return worst;
+}
+
+/// An r x c matrix of independent U(-scale, scale) entries: the inputs and weights of gradient
+/// checks, drawn from the test's seeded generator.
+inline Eigen::MatrixXd RandomUniformMatrix(Eigen::Index r, Eigen::Index c, std::mt19937_64& rng, double scale = 1.0) {
+  std::uniform_real_distribution<double> u(-scale, scale);
+  Eigen::MatrixXd m(r, c);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = u(rng);
+  return m;
 }
 
 }  // namespace safelane::test

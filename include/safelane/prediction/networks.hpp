@@ -74,6 +74,18 @@ double MeanSquaredError(const nn::Matrix<T>& y, const nn::Matrix<T>& target, nn:
   return loss / n;
 }
 
+/// The mean squared error of a forecasting network's output for `b` and its gradient, accumulated
+/// into the network's parameters: Forward with the network's cache, then Backward.
+template <typename Net, typename T>
+double RegressionLossAndGradient(Net& net, const Batch<T>& b) {
+  typename Net::Cache k;
+  const nn::Matrix<T> y = net.Forward(b, k);
+  nn::Matrix<T> dy;
+  const double loss = MeanSquaredError(y, b.target, &dy, b.sample_weights);
+  net.Backward(k, dy);
+  return loss;
+}
+
 template <typename T>
 class NioNetwork {
  public:
@@ -193,14 +205,7 @@ class EncoderDecoder {
     encoder_.Backward(k.enc, denc, nn::Matrix<T>(), nullptr, nullptr, nullptr);
     if (dcondition && condition_ > 0) *dcondition = dctx.bottomRows(condition_);
   }
-  double LossAndGradient(const Batch<T>& b) {
-    Cache k;
-    const nn::Matrix<T> y = Forward(b, k);
-    nn::Matrix<T> dy;
-    const double loss = MeanSquaredError(y, b.target, &dy, b.sample_weights);
-    Backward(k, dy);
-    return loss;
-  }
+  double LossAndGradient(const Batch<T>& b) { return RegressionLossAndGradient(*this, b); }
   nn::ParameterList<T> Parameters() {
     nn::ParameterList<T> p;
     for (auto* q : encoder_.Parameters()) p.push_back(q);
@@ -311,14 +316,7 @@ class SocialEncoderDecoder {
     dnb.back() = de;
     neighbour_.Backward(k.nb, dnb, nn::Matrix<T>(), nullptr, nullptr, nullptr);
   }
-  double LossAndGradient(const Batch<T>& b) {
-    Cache k;
-    const nn::Matrix<T> y = Forward(b, k);
-    nn::Matrix<T> dy;
-    const double loss = MeanSquaredError(y, b.target, &dy, b.sample_weights);
-    Backward(k, dy);
-    return loss;
-  }
+  double LossAndGradient(const Batch<T>& b) { return RegressionLossAndGradient(*this, b); }
   nn::ParameterList<T> Parameters() {
     nn::ParameterList<T> p;
     for (auto* q : encoder_.Parameters()) p.push_back(q);
