@@ -206,8 +206,8 @@ ArchitectureOptions ArchitectureFromJson(const json& j) {
     a.neighbour_hidden = IntField(j, "neighbour_hidden", INT_MIN, INT_MAX);  // range checked by Validate
     a.neighbours.ahead_m = j.at("neighbour_ahead_m");
     a.neighbours.behind_m = j.at("neighbour_behind_m");
-    // The slot layout is this build's (neighbour_grid.hpp): a file of another layout (e.g. the
-    // four features before 2026-12-21's lateral speed and lane offset) cannot be fed correctly.
+    // The slot layout is this build's (neighbour_grid.hpp): a file of another layout (e.g. one
+    // without the lateral speed and lane offset features) cannot be fed correctly.
     const auto names = [&](const char* key, const auto& expected) {
       const std::vector<std::string> got = j.at(key).get<std::vector<std::string>>(), want(expected.begin(), expected.end());
       if (got != want) throw InvalidParameter(std::string("architecture.") + key, "must be " + json(want).dump() + ", got " + json(got).dump());
