@@ -97,6 +97,10 @@ void SetInteger(Ipopt::IpoptApplication& app, const std::string& name, int value
 
 using namespace control_internal;
 
+namespace {
+constexpr double kIpoptDefaultMuMax = 1e5;  // Ipopt 3.11's mu_max (IpoptSettings::primal_mu_max)
+}  // namespace
+
 struct NonlinearMpc::Impl {
   virtual ~Impl() = default;
   virtual MpcSolution Solve(double t0_s, const Eigen::VectorXd& x_init, const ControlInput& u_prev,
@@ -196,6 +200,7 @@ class MpcCore final : public NonlinearMpc::Impl {
   /// without) or from the cold start.
   struct Attempt {
     bool warm, mult;
+    bool track = false;  ///< MpcStart::kTrackReference's guess (primal)
   };
 
   void CheckArguments(const Eigen::VectorXd& x_init, const ControlInput& u_prev) const {
@@ -279,7 +284,13 @@ class MpcCore final : public NonlinearMpc::Impl {
   /// obstacles) and sets the slacks from the new constraints.
   std::vector<Attempt> Attempts(MpcStart start, std::ostringstream& msg) {
     std::vector<Attempt> attempts;
-    const bool can_warm = start == MpcStart::kWarm && has_prev_ && static_cast<int>(prev_.size()) >= problem_->n_base();
+    const bool have_prev = has_prev_ && static_cast<int>(prev_.size()) >= problem_->n_base();
+    if (start == MpcStart::kTrackReference && TrackingStartIsBetter(have_prev)) {
+      attempts.push_back({have_prev, false, true});
+      if (have_prev) attempts.push_back({true, false});
+      return attempts;
+    }
+    const bool can_warm = start != MpcStart::kCold && have_prev;
     bool primal_dual = can_warm && settings.ipopt.warm_start_multipliers && has_multipliers_;
     const double max_start_violation = settings.ipopt.warm_start_primal_above_violation;
     if (primal_dual && max_start_violation < kMpcInfinity) {
@@ -298,12 +309,27 @@ class MpcCore final : public NonlinearMpc::Impl {
     return attempts;
   }
 
+  /// MpcStart::kTrackReference: of the reference-tracking guess and the shifted plan, the one
+  /// with the lower objective (the slack penalties of the keep-out rows it violates included)
+  /// is the start; driving the new reference at once can run into vehicles the old plan kept
+  /// clear of (docs/mpc.md, "Closed-loop tails").
+  bool TrackingStartIsBetter(bool have_prev) const {
+    if (!have_prev) return true;
+    const Problem& p = *problem_;
+    std::vector<double> tracking(p.n()), shifted(p.n());
+    p.TrackingStart(prev_.data(), tracking.data());
+    p.ShiftedStart(prev_.data(), shifted.data());
+    return p.Objective(tracking.data()) < p.Objective(shifted.data());
+  }
+
   /// The starting point of an attempt and the options that differ between attempts.
   void PrepareAttempt(const Attempt& at) {
     const MpcSettings& s = settings;
     Problem& p = *problem_;
     Tnlp& tnlp = *tnlp_;
-    if (at.warm)
+    if (at.track)
+      p.TrackingStart(at.warm ? prev_.data() : nullptr, tnlp.x0.data());
+    else if (at.warm)
       p.ShiftedStart(prev_.data(), tnlp.x0.data());
     else
       p.ColdStart(tnlp.x0.data());
@@ -313,6 +339,8 @@ class MpcCore final : public NonlinearMpc::Impl {
       p.ShiftVariableVector(prev_zu_.data(), tnlp.z_u0.data());
       p.ShiftConstraintVector(prev_lambda_.data(), tnlp.lambda0.data());
     }
+    const bool cap_mu = !at.mult && std::isfinite(s.ipopt.primal_mu_max);
+    SetNumeric(*app_, "mu_max", cap_mu ? s.ipopt.primal_mu_max : kIpoptDefaultMuMax);
     if (s.ipopt.warm_start_multipliers) {
       // Options that differ between the attempts, set every time.
       Ipopt::IpoptApplication& app = *app_;
@@ -357,8 +385,9 @@ class MpcCore final : public NonlinearMpc::Impl {
       st.attempts = static_cast<int>(a + 1);
       st.warm_started = at.warm;
       st.multipliers_warm_started = at.mult;
+      st.reference_started = at.track;
       if (a > 0) msg << "; then ";
-      msg << (at.mult ? "primal-dual warm start" : at.warm ? "primal warm start" : "cold start") << ": "
+      msg << (at.track ? "reference-tracking start" : at.mult ? "primal-dual warm start" : at.warm ? "primal warm start" : "cold start") << ": "
           << IpoptStatusName(ret) << " after " << iters << " iterations";
       if (!tnlp.callback_error.empty()) msg << " (callback error: " << tnlp.callback_error << ")";
       const bool ok = ret == Ipopt::Solve_Succeeded || ret == Ipopt::Solved_To_Acceptable_Level;

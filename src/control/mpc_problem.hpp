@@ -551,6 +551,44 @@ class MpcProblem {
     InitSlacks(w);
   }
 
+  /// A start that already drives the reference (MpcStart::kTrackReference): the steering of a
+  /// pure-pursuit law aimed at the reference's lateral position one preview time ahead (Coulter,
+  /// CMU-RI-TR-92-01, 1992: delta = atan(2 L sin(alpha) / l_d), alpha the angle from the heading
+  /// to the aim point at look-ahead distance l_d), within the steering bound and rate; the
+  /// accelerations of the shifted previous solution (`prev`, or zero when null); the states
+  /// rolled out from x_init with RK4, slacks at the violation. Where the reference jumps (a lane
+  /// change starts) the shifted plan still keeps the old lane, and a primal start from it has to
+  /// move the whole lateral profile through the new keep-out rows.
+  void TrackingStart(const double* prev, double* w) const {
+    if (prev)
+      ShiftedStart(prev, w);
+    else
+      ColdStart(w);
+    constexpr double kPreview_s = 1.0;       // about the time a driver looks ahead on a highway lane change
+    constexpr double kMinLookAhead_m = 5.0;  // keeps the law defined at low speed
+    const int preview_stages = std::max(1, static_cast<int>(std::lround(kPreview_s / s_.step_s)));
+    const double wheelbase_m = MpcModelTraits<Model>::Wheelbase(model_);
+    const double max_change_rad = s_.max_steering_rate_radps * s_.step_s;
+    double last_steering = u_prev_(0);
+    State x = x_init_;
+    for (int k = 0; k <= N_; ++k) {
+      for (int i = 0; i < kNx; ++i) w[StateIndex(k, i)] = x(i);
+      if (k == N_) break;
+      const double look_ahead_m = std::max(kMinLookAhead_m, std::abs(x(kSpeed)) * kPreview_s);
+      const double aim_y_m = ref_[std::min(k + preview_stages, N_)].y_m;
+      const double alpha = std::atan2(aim_y_m - x(1), look_ahead_m) - x(kPsi);
+      double steering = std::atan(2.0 * wheelbase_m * std::sin(alpha) / look_ahead_m);
+      steering = std::clamp(steering, last_steering - max_change_rad, last_steering + max_change_rad);
+      steering = std::clamp(steering, -s_.max_steering_rad, s_.max_steering_rad);
+      last_steering = steering;
+      w[InputIndex(k, 0)] = steering;
+      Input u;
+      for (int j = 0; j < kNu; ++j) u(j) = w[InputIndex(k, j)];
+      x = Rk4Step<Model, double>(model_, x, u, s_.step_s, s_.rk4_substeps);
+    }
+    InitSlacks(w);
+  }
+
   /// Shifts per-variable multipliers (bounds) by one stage; slack entries by one stage per obstacle.
   void ShiftVariableVector(const double* prev, double* out) const {
     ShiftStages(prev, out);

@@ -60,6 +60,8 @@ void IpoptSettings::Validate(const std::string& prefix) const {
   if (warm_start_max_iter < 1) throw InvalidParameter(prefix + ".warm_start_max_iter", "must be >= 1");
   if (!(warm_start_primal_above_violation > 0.0))
     throw InvalidParameter(prefix + ".warm_start_primal_above_violation", "must be > 0 (inf: always try the primal-dual start)");
+  if (!(primal_mu_max >= mu_init))
+    throw InvalidParameter(prefix + ".primal_mu_max", "must be >= mu_init (inf: Ipopt's own mu_max)");
   if (mumps_pivot_order < 0 || mumps_pivot_order > 7)
     throw InvalidParameter(prefix + ".mumps_pivot_order", "must be in [0, 7] (MUMPS ICNTL(7))");
   if (min_refinement_steps < 0) throw InvalidParameter(prefix + ".min_refinement_steps", "must be >= 0");

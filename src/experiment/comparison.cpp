@@ -220,7 +220,7 @@ void CopyControllerLog(const MpcStepLog& l, StepRecord& s) {
   s.obstacles_omitted = l.stats.obstacles_omitted;
   s.followers_ignored = l.followers_ignored;
   s.reference_speed_mps = l.reference_speed_mps;
-  s.last_start = l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
+  s.last_start = l.stats.reference_started ? "reference" : l.stats.multipliers_warm_started ? "primal-dual" : l.stats.warm_started ? "primal" : "cold";
   s.mpc_status = ToString(l.stats.status);
   s.fallback = ToString(l.stats.fallback);
   s.decision = l.decision;

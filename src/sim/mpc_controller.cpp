@@ -77,6 +77,11 @@ MpcSettings ClosedLoopMpcSettings() {
   // the NMPC benchmark's fixed obstacles (IpoptSettings::warm_start_slack_bound_push).
   s.ipopt.warm_start_slack_bound_push = 1e-2;
   s.ipopt.warm_start_slack_bound_frac = 1e-2;
+  // The primal attempts (the start of a lane change, where new vehicles enter the NLP, and the
+  // retries) may not raise the barrier parameter above its initial value: unbounded, Ipopt's
+  // adaptive strategy took it to about 0.8 there and crawled for tens of iterations with a
+  // heavily regularised Hessian (docs/mpc.md, "Closed-loop tails").
+  s.ipopt.primal_mu_max = s.ipopt.mu_init;
   return s;
 }
 
@@ -186,12 +191,16 @@ DecisionInput MpcController::DecisionInputOf(const EgoObservation& obs) {
 MpcSolution MpcController::SolveAlongDecision(const EgoObservation& obs, const MpcStepLog& log,
                                               const std::vector<VehicleTrack>& obstacles) {
   const Eigen::VectorXd x0 = mpc_->StateVector(obs.ego);
+  // A change started or given up at this step moves the lateral reference by a lane.
+  const bool reference_jumped = log.decision_rule == "started" || log.decision == "aborted";
+  const MpcStart start = options_.track_reference_at_reference_jump && reference_jumped ? MpcStart::kTrackReference
+                                                                                         : MpcStart::kWarm;
   if (const LaneChangeManoeuvre* change = decision_->manoeuvre()) {
     const ManoeuvreReference ref(*change, log.reference_speed_mps);
-    return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles);
+    return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles, start);
   }
   const ConstantLaneReference ref(obs.scene->highway.LaneCenterY(decision_->lane()), log.reference_speed_mps);
-  return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles);
+  return mpc_->Solve(obs.time_s, x0, obs.last_input, ref, obstacles, start);
 }
 
 // Phases of a step: the MPC and the decision layer made at the first step, the forecasts,

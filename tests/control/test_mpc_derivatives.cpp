@@ -8,6 +8,7 @@
 #include "control/dual2.hpp"
 #include "control/mpc_problem.hpp"
 #include "control/nmpc_problems.hpp"
+#include "safelane/control/reference.hpp"
 #include "support/finite_difference.hpp"
 
 using namespace safelane;
@@ -335,6 +336,9 @@ TEST_CASE("MPC settings validation names the field", "[unit][control]") {
   s = MpcSettings();
   s.ipopt.warm_start_slack_bound_push = 0.0;
   CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.ipopt.warm_start_slack_bound_push"));
+  s = MpcSettings();
+  s.ipopt.primal_mu_max = 0.5 * s.ipopt.mu_init;  // below where the barrier starts
+  CHECK_THROWS_WITH(s.Validate(), Catch::Contains("mpc.ipopt.primal_mu_max"));
   CHECK_NOTHROW(MpcSettings::ReferenceProblem().Validate());
   CHECK_NOTHROW(MpcSettings::DynamicDefault(-5.625, 5.625).Validate());
 }
@@ -360,6 +364,48 @@ TEST_CASE("warm start: the previous solution shifted by one stage", "[unit][cont
   const KinematicBicycle::Input<double> ul(w[P::InputIndex(N - 1, 0)], w[P::InputIndex(N - 1, 1)]);
   const auto xn = Rk4Step<KinematicBicycle, double>(sc.kinematic, xl, ul, sc.settings.step_s);
   for (int i = 0; i < 4; ++i) CHECK(w[P::StateIndex(N, i)] == xn(i));
+}
+
+TEST_CASE("the reference-tracking start steers toward a lateral reference the shifted plan does not drive", "[unit][control]") {
+  // A lane change that starts now: the reference is a lane to the left, the previous plan kept
+  // the old lane (zero steering, gentle braking).
+  const MpcScenario sc = NmpcDefaultScenario();
+  using P = MpcProblem<DynamicBicycle>;
+  const MpcSettings& s = sc.settings;
+  const int N = s.horizon_steps;
+  P p(sc.dynamic, s, static_cast<int>(sc.obstacles.size()));
+  constexpr double kLaneWidth_m = 3.75;
+  const double y0_m = sc.x_init(1);
+  const ConstantLaneReference left(y0_m + kLaneWidth_m, 25.0);
+  p.SetData(0.0, P::State(sc.x_init), ControlInput{}, left, sc.obstacles);
+  std::vector<double> prev(p.n()), w(p.n());
+  p.ColdStart(prev.data());
+  for (int k = 0; k < N; ++k) prev[P::InputIndex(k, 1)] = -0.5;
+  p.TrackingStart(prev.data(), w.data());
+  // The accelerations are the shifted plan's.
+  for (int k = 0; k < N; ++k) CHECK(w[P::InputIndex(k, 1)] == prev[P::InputIndex(std::min(k + 1, N - 1), 1)]);
+  // The steering within its bound and rate, starting from u_prev's.
+  double last = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const double d = w[P::InputIndex(k, 0)];
+    CHECK(std::abs(d) <= s.max_steering_rad);
+    CHECK(std::abs(d - last) <= s.max_steering_rate_radps * s.step_s + 1e-12);
+    last = d;
+  }
+  // The states are the rollout of these inputs: the dynamics rows hold exactly.
+  for (int k = 0; k < N; ++k) {
+    DynamicBicycle::State<double> x;
+    for (int i = 0; i < DynamicBicycle::kStates; ++i) x(i) = w[P::StateIndex(k, i)];
+    const DynamicBicycle::Input<double> u(w[P::InputIndex(k, 0)], w[P::InputIndex(k, 1)]);
+    const auto next = Rk4Step<DynamicBicycle, double>(sc.dynamic, x, u, s.step_s, s.rk4_substeps);
+    for (int i = 0; i < DynamicBicycle::kStates; ++i) CHECK(w[P::StateIndex(k + 1, i)] == next(i));
+  }
+  // It steers left first and ends nearer the new lane than it started (a wrong sign or a law
+  // that does not steer fails here), without overshooting it by more than a tenth of a lane.
+  CHECK(w[P::InputIndex(0, 0)] > 0.0);
+  const double y_end_m = w[P::StateIndex(N, 1)];
+  CHECK(y_end_m - y0_m > 0.5 * kLaneWidth_m);
+  CHECK(y_end_m - y0_m < 1.1 * kLaneWidth_m);
 }
 
 TEST_CASE("stage passes are reused only where a stage's speeds and inputs are unchanged", "[unit][control][derivatives]") {

@@ -681,3 +681,54 @@ TEST_CASE("warm_start_primal_above_violation: a shifted start that breaks a hard
   const std::vector<ClosedLoopStep> loop = RunClosedLoop(sc, *mpc, 5, MpcStart::kWarm);
   for (std::size_t k = 1; k < loop.size(); ++k) CHECK(loop[k].stats.multipliers_warm_started);
 }
+
+TEST_CASE("primal_mu_max changes how the primal attempts get to the optimum, not the optimum", "[integration][control]") {
+  const MpcScenario sc = DefaultScenarioUntimed();
+  const auto cold = [&](double primal_mu_max) {
+    MpcSettings s = sc.settings;
+    s.ipopt.primal_mu_max = primal_mu_max;
+    return MakeMpc(sc, s)->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+  };
+  const MpcSolution free = cold(kMpcInfinity);
+  const MpcSolution capped = cold(sc.settings.ipopt.mu_init);
+  REQUIRE(IsSolved(free.stats.status));
+  REQUIRE(IsSolved(capped.stats.status));
+  // Both stop within Ipopt's tol (1e-6, scaled) of the same local optimum.
+  CHECK(capped.stats.cost == Approx(free.stats.cost).epsilon(1e-5));
+  CHECK((capped.states - free.states).cwiseAbs().maxCoeff() < 1e-3);
+}
+
+TEST_CASE("MpcStart::kTrackReference: a change starts from the tracking guess or the shifted plan, whichever costs less", "[integration][control]") {
+  // The reference jumps a lane to the left at the second step of a controller that kept its lane
+  // at the first.
+  const MpcScenario sc = DefaultScenarioUntimed();
+  constexpr double kLaneWidth_m = 3.75;
+  const double y0_m = sc.x_init(1);
+  const ConstantLaneReference keep(y0_m, 25.0), left(y0_m + kLaneWidth_m, 25.0);
+  const auto second_step = [&](MpcStart start, const std::vector<VehicleTrack>& obstacles) {
+    auto mpc = MakeMpc(sc);
+    const MpcSolution first = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, keep, obstacles, MpcStart::kCold);
+    REQUIRE(IsSolved(first.stats.status));
+    const Eigen::VectorXd x1 = first.states.row(1).transpose();
+    return mpc->Solve(sc.t0_s + sc.settings.step_s, x1, ControlInput{first.inputs(0, 0), first.inputs(0, 1)}, left,
+                      obstacles, start);
+  };
+  SECTION("an empty road: the guess drives the change and reaches the shifted start's optimum") {
+    const MpcSolution tracked = second_step(MpcStart::kTrackReference, {});
+    const MpcSolution shifted = second_step(MpcStart::kWarm, {});
+    INFO(tracked.stats.message);
+    REQUIRE(IsSolved(tracked.stats.status));
+    REQUIRE(IsSolved(shifted.stats.status));
+    CHECK(tracked.stats.reference_started);
+    CHECK(tracked.stats.message.find("reference-tracking start") != std::string::npos);
+    CHECK_FALSE(shifted.stats.reference_started);
+    CHECK(tracked.stats.cost == Approx(shifted.stats.cost).epsilon(1e-4));
+  }
+  SECTION("a car beside the ego in the new lane: driving into it costs more, the shifted plan is the start") {
+    const std::vector<VehicleTrack> beside = {ConstantSpeedTrack(1, sc.x_init(0), y0_m + kLaneWidth_m, 25.0)};
+    const MpcSolution tracked = second_step(MpcStart::kTrackReference, beside);
+    INFO(tracked.stats.message);
+    CHECK_FALSE(tracked.stats.reference_started);
+    CHECK(tracked.stats.warm_started);
+  }
+}

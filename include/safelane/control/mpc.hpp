@@ -218,6 +218,13 @@ struct IpoptSettings {
   /// no multiplier worth keeping, and the attempt then backtracks until its budget runs out
   /// (docs/mpc.md, "Real-time tails"). Infinity: always tried.
   double warm_start_primal_above_violation = std::numeric_limits<double>::infinity();
+  /// Ipopt's mu_max (the largest barrier parameter the adaptive strategy may raise mu to) in the
+  /// attempts without multipliers (primal warm and cold starts); infinity: Ipopt's own 1e5.
+  /// Project choice 0.1 (mu_init) in the closed loop: at the start of a lane change the primal
+  /// start raised mu to about 0.8 and crawled with a heavily regularised Hessian for tens of
+  /// iterations (docs/mpc.md, "Closed-loop tails"). The primal-dual attempt keeps Ipopt's value:
+  /// capped there, some of them failed after the whole budget.
+  double primal_mu_max = std::numeric_limits<double>::infinity();
   /// Real-time mode (off by default): a deadline on every solve and the best usable iterate at it.
   MpcRealTimeOptions real_time;
   /// Any further options, applied last (e.g. {"derivative_test", "second-order"}).
@@ -258,6 +265,7 @@ struct IpoptSettings {
     v("warm_start_mu_init", s.warm_start_mu_init);
     v("warm_start_max_iter", s.warm_start_max_iter);
     v("warm_start_primal_above_violation", s.warm_start_primal_above_violation);
+    v("primal_mu_max", s.primal_mu_max);
     v("real_time", s.real_time);
     v("string_options", s.string_options);
     v("numeric_options", s.numeric_options);
@@ -373,6 +381,7 @@ struct SolveStats {
   double solver_time_s = 0.0;           ///< wall_time_s - eval_time_s (Ipopt, MUMPS, setup)
   bool warm_started = false;             ///< the (last) attempt started from the shifted previous solution
   bool multipliers_warm_started = false; ///< ... with its multipliers
+  bool reference_started = false;        ///< the (last) attempt started from MpcStart::kTrackReference's guess
   int attempts = 0;                      ///< Ipopt runs in this solve (a failed primal-dual warm start is retried)
   bool rebuilt = false;                 ///< the NLP structure was (re)built (first solve, new obstacle count)
   int obstacles_in_nlp = 0;             ///< obstacles with keep-out constraints in this solve
@@ -392,6 +401,10 @@ struct MpcSolution {
 enum class MpcStart {
   kWarm,  ///< shift the previous solution by one stage when there is one (else cold)
   kCold,  ///< zero inputs, states rolled out from x_init, no multipliers
+  /// Where the reference has just jumped (a lane change starts or is given up): a primal start
+  /// whose steering drives the new reference (pure pursuit), with the shifted previous plan's
+  /// accelerations, rolled out from x_init; the shifted primal start if that attempt fails.
+  kTrackReference,
 };
 
 class NonlinearMpc {

@@ -65,6 +65,12 @@ struct MpcControllerOptions {
   /// (docs/closed-loop.md, "Jerk"). Project choice: above the few centimetres a network's
   /// positions wiggle by at a standstill.
   double max_plausible_reversal_m = 1.0;
+  /// At the step a lane change starts or is given up, start the solve from a guess that drives
+  /// the new reference (MpcStart::kTrackReference) when its objective is below the shifted
+  /// plan's, which still drives the old one. Off by default: over the lane-change family it
+  /// took some start steps from 54-80 Ipopt iterations to 14-28 and others from 20 to 50-60
+  /// (docs/mpc.md, "Closed-loop tails").
+  bool track_reference_at_reference_jump = false;
   /// The decision layer's rules (gap acceptance, abort, point of no return, corridor, car
   /// following: safelane/planning/lane_change_decision.hpp); in files, fields of this section.
   LaneChangeDecisionOptions decision;
@@ -80,6 +86,7 @@ struct MpcControllerOptions {
     v("obstacle_range_m", s.obstacle_range_m);
     v("max_plausible_speed_mps", s.max_plausible_speed_mps);
     v("max_plausible_reversal_m", s.max_plausible_reversal_m);
+    v("track_reference_at_reference_jump", s.track_reference_at_reference_jump);
     LaneChangeDecisionOptions::VisitFields(v, s.decision);
   }
 };
