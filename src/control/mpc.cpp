@@ -97,10 +97,6 @@ void SetInteger(Ipopt::IpoptApplication& app, const std::string& name, int value
 
 using namespace control_internal;
 
-namespace {
-constexpr double kIpoptDefaultMuMax = 1e5;  // Ipopt 3.11's mu_max (IpoptSettings::primal_mu_max)
-}  // namespace
-
 struct NonlinearMpc::Impl {
   virtual ~Impl() = default;
   virtual MpcSolution Solve(double t0_s, const Eigen::VectorXd& x_init, const ControlInput& u_prev,
@@ -126,8 +122,23 @@ class MpcCore final : public NonlinearMpc::Impl {
     settings = s;
     owner_ = std::this_thread::get_id();
     app_ = new Ipopt::IpoptApplication();
+    ApplyOptions();
     Ipopt::IpoptApplication& app = *app_;
-    const IpoptSettings& o = s.ipopt;
+    if (app.Initialize("") != Ipopt::Solve_Succeeded)
+      throw InvalidParameter("ipopt", "IpoptApplication::Initialize failed");
+  }
+
+  ~MpcCore() override {
+    // The Ipopt objects go first, while the lock is still held.
+    tnlp_ = nullptr;
+    app_ = nullptr;
+  }
+
+  /// The options every attempt starts from (MpcCore's constructor, and again after
+  /// SetMuCap).
+  void ApplyOptions() {
+    Ipopt::IpoptApplication& app = *app_;
+    const IpoptSettings& o = settings.ipopt;
     SetString(app, "sb", "yes");
     SetInteger(app, "print_level", o.print_level);
     SetString(app, "linear_solver", "mumps");
@@ -145,14 +156,20 @@ class MpcCore final : public NonlinearMpc::Impl {
     for (const auto& [k, v] : o.string_options) SetString(app, k, v);
     for (const auto& [k, v] : o.numeric_options) SetNumeric(app, k, v);
     for (const auto& [k, v] : o.integer_options) SetInteger(app, k, v);
-    if (app.Initialize("") != Ipopt::Solve_Succeeded)
-      throw InvalidParameter("ipopt", "IpoptApplication::Initialize failed");
   }
 
-  ~MpcCore() override {
-    // The Ipopt objects go first, while the lock is still held.
-    tnlp_ = nullptr;
-    app_ = nullptr;
+  /// IpoptSettings::primal_mu_max for an attempt: Ipopt's mu_max, once given, replaces its own
+  /// bound (mu_max_fact times the start's average complementarity) and an option cannot be
+  /// unset, so an attempt without the cap after one with it gets the options anew.
+  void SetMuCap(bool cap) {
+    if (cap == mu_capped_) return;
+    if (cap) {
+      SetNumeric(*app_, "mu_max", settings.ipopt.primal_mu_max);
+    } else {
+      app_->Options()->clear();
+      ApplyOptions();
+    }
+    mu_capped_ = cap;
   }
 
   int nx() const override { return kNx; }
@@ -339,8 +356,7 @@ class MpcCore final : public NonlinearMpc::Impl {
       p.ShiftVariableVector(prev_zu_.data(), tnlp.z_u0.data());
       p.ShiftConstraintVector(prev_lambda_.data(), tnlp.lambda0.data());
     }
-    const bool cap_mu = !at.mult && std::isfinite(s.ipopt.primal_mu_max);
-    SetNumeric(*app_, "mu_max", cap_mu ? s.ipopt.primal_mu_max : kIpoptDefaultMuMax);
+    SetMuCap(!at.mult && std::isfinite(s.ipopt.primal_mu_max));
     if (s.ipopt.warm_start_multipliers) {
       // Options that differ between the attempts, set every time.
       Ipopt::IpoptApplication& app = *app_;
@@ -544,6 +560,7 @@ class MpcCore final : public NonlinearMpc::Impl {
   std::shared_ptr<Problem> problem_;
   Ipopt::SmartPtr<Tnlp> tnlp_;
   bool reoptimize_ok_ = false;
+  bool mu_capped_ = false;  ///< the options hold IpoptSettings::primal_mu_max as mu_max (SetMuCap)
   std::vector<int> prev_ids_;  ///< ids of the obstacles in the last NLP, in order
   bool has_prev_ = false, has_multipliers_ = false, has_plan_ = false;
   int fallback_shifts_ = 0;
