@@ -329,7 +329,7 @@ class MpcCore final : public NonlinearMpc::Impl {
   /// MpcStart::kTrackReference: of the reference-tracking guess and the shifted plan, the one
   /// with the lower objective (the slack penalties of the keep-out rows it violates included)
   /// is the start; driving the new reference at once can run into vehicles the old plan kept
-  /// clear of (docs/mpc.md, "Closed-loop tails").
+  /// clear of (docs/mpc.md, "The lane-change start").
   bool TrackingStartIsBetter(bool have_prev) const {
     if (!have_prev) return true;
     const Problem& p = *problem_;

@@ -219,11 +219,12 @@ struct IpoptSettings {
   /// (docs/mpc.md, "Real-time tails"). Infinity: always tried.
   double warm_start_primal_above_violation = std::numeric_limits<double>::infinity();
   /// Ipopt's mu_max (the largest barrier parameter the adaptive strategy may raise mu to) in the
-  /// attempts without multipliers (primal warm and cold starts); infinity: Ipopt's own 1e5.
-  /// Project choice 0.1 (mu_init) in the closed loop: at the start of a lane change the primal
-  /// start raised mu to about 0.8 and crawled with a heavily regularised Hessian for tens of
-  /// iterations (docs/mpc.md, "Closed-loop tails"). The primal-dual attempt keeps Ipopt's value:
-  /// capped there, some of them failed after the whole budget.
+  /// attempts without multipliers (primal warm and cold starts); infinity: not given, and Ipopt
+  /// bounds mu by mu_max_fact (1e3) times the start's average complementarity. Project choice
+  /// 0.1 (mu_init) in the closed loop: at the start of a lane change the primal start raised mu
+  /// to about 0.8 and crawled with a heavily regularised Hessian for tens of iterations
+  /// (docs/mpc.md, "The lane-change start"). The primal-dual attempts are not capped: capped,
+  /// some of them ran to the iteration limit.
   double primal_mu_max = std::numeric_limits<double>::infinity();
   /// Real-time mode (off by default): a deadline on every solve and the best usable iterate at it.
   MpcRealTimeOptions real_time;
@@ -403,7 +404,8 @@ enum class MpcStart {
   kCold,  ///< zero inputs, states rolled out from x_init, no multipliers
   /// Where the reference has just jumped (a lane change starts or is given up): a primal start
   /// whose steering drives the new reference (pure pursuit), with the shifted previous plan's
-  /// accelerations, rolled out from x_init; the shifted primal start if that attempt fails.
+  /// accelerations, rolled out from x_init, when its objective is below the shifted plan's
+  /// (then the shifted primal start if that attempt fails); otherwise as kWarm.
   kTrackReference,
 };
 

@@ -69,7 +69,7 @@ struct MpcControllerOptions {
   /// the new reference (MpcStart::kTrackReference) when its objective is below the shifted
   /// plan's, which still drives the old one. Off by default: over the lane-change family it
   /// took some start steps from 54-80 Ipopt iterations to 14-28 and others from 20 to 50-60
-  /// (docs/mpc.md, "Closed-loop tails").
+  /// (docs/mpc.md, "The lane-change start").
   bool track_reference_at_reference_jump = false;
   /// The decision layer's rules (gap acceptance, abort, point of no return, corridor, car
   /// following: safelane/planning/lane_change_decision.hpp); in files, fields of this section.
