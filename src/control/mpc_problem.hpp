@@ -564,7 +564,7 @@ class MpcProblem {
       ShiftedStart(prev, w);
     else
       ColdStart(w);
-    constexpr double kPreview_s = 1.0;       // about the time a driver looks ahead on a highway lane change
+    constexpr double kPreview_s = 1.0;       // project choice: a quarter of a highway lane change
     constexpr double kMinLookAhead_m = 5.0;  // keeps the law defined at low speed
     const int preview_stages = std::max(1, static_cast<int>(std::lround(kPreview_s / s_.step_s)));
     const double wheelbase_m = MpcModelTraits<Model>::Wheelbase(model_);

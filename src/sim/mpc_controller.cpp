@@ -79,8 +79,8 @@ MpcSettings ClosedLoopMpcSettings() {
   s.ipopt.warm_start_slack_bound_frac = 1e-2;
   // The primal attempts (the start of a lane change, where new vehicles enter the NLP, and the
   // retries) may not raise the barrier parameter above its initial value: unbounded, Ipopt's
-  // adaptive strategy took it to about 0.8 there and crawled for tens of iterations with a
-  // heavily regularised Hessian (docs/mpc.md, "The lane-change start").
+  // adaptive strategy raised it there and crawled with a heavily regularised Hessian
+  // (docs/mpc.md, "The lane-change start").
   s.ipopt.primal_mu_max = s.ipopt.mu_init;
   return s;
 }

@@ -698,6 +698,46 @@ TEST_CASE("primal_mu_max changes how the primal attempts get to the optimum, not
   CHECK((capped.states - free.states).cwiseAbs().maxCoeff() < 1e-3);
 }
 
+TEST_CASE("primal_mu_max reaches Ipopt for the primal attempts and is taken off for the primal-dual ones", "[integration][control]") {
+  // Ipopt lists the options it was given at every optimisation (print_user_options): the cold
+  // start's list must hold mu_max, the next (primal-dual) warm start's must not, since a given
+  // mu_max replaces Ipopt's own bound.
+  const MpcScenario sc = DefaultScenarioUntimed();
+  const std::string log = (std::filesystem::temp_directory_path() / "safelane_mu_cap_options.txt").string();
+  MpcSettings s = sc.settings;
+  s.ipopt.warm_start_multipliers = true;
+  s.ipopt.primal_mu_max = s.ipopt.mu_init;
+  s.ipopt.string_options.push_back({"output_file", log});
+  s.ipopt.string_options.push_back({"print_user_options", "yes"});
+  s.ipopt.integer_options.push_back({"file_print_level", 5});
+  {
+    auto mpc = MakeMpc(sc, s);
+    const MpcSolution first = mpc->Solve(sc.t0_s, sc.x_init, sc.u_prev, *sc.reference, sc.obstacles, MpcStart::kCold);
+    REQUIRE(IsSolved(first.stats.status));
+    const Eigen::VectorXd x1 = first.states.row(1).transpose();
+    const MpcSolution next = mpc->Solve(sc.t0_s + s.step_s, x1, ControlInput{first.inputs(0, 0), first.inputs(0, 1)},
+                                        *sc.reference, sc.obstacles, MpcStart::kWarm);
+    REQUIRE(next.stats.multipliers_warm_started);
+    REQUIRE(next.stats.attempts == 1);
+  }
+  const std::string text = ReadFile(log);
+  std::filesystem::remove(log);
+  const std::string list_start = "List of user-set options:";
+  const std::size_t first_list = text.find(list_start);
+  REQUIRE(first_list != std::string::npos);
+  const std::size_t second_list = text.find(list_start, first_list + 1);
+  REQUIRE(second_list != std::string::npos);
+  // Each list ends where the optimisation's own output begins.
+  const std::string list_end = "This is Ipopt version";
+  const auto list_at = [&](std::size_t at) { return text.substr(at, text.find(list_end, at) - at); };
+  const std::string cold_options = list_at(first_list), warm_options = list_at(second_list);
+  INFO(cold_options);
+  INFO(warm_options);
+  CHECK(cold_options.find("mu_max ") != std::string::npos);
+  CHECK(warm_options.find("mu_max ") == std::string::npos);
+  CHECK(warm_options.find("tol ") != std::string::npos);  // the options given anew include the base ones
+}
+
 TEST_CASE("MpcStart::kTrackReference: a change starts from the tracking guess or the shifted plan, whichever costs less", "[integration][control]") {
   // The reference jumps a lane to the left at the second step of a controller that kept its lane
   // at the first.

@@ -220,11 +220,10 @@ struct IpoptSettings {
   double warm_start_primal_above_violation = std::numeric_limits<double>::infinity();
   /// Ipopt's mu_max (the largest barrier parameter the adaptive strategy may raise mu to) in the
   /// attempts without multipliers (primal warm and cold starts); infinity: not given, and Ipopt
-  /// bounds mu by mu_max_fact (1e3) times the start's average complementarity. Project choice
-  /// 0.1 (mu_init) in the closed loop: at the start of a lane change the primal start raised mu
-  /// to about 0.8 and crawled with a heavily regularised Hessian for tens of iterations
-  /// (docs/mpc.md, "The lane-change start"). The primal-dual attempts are not capped: capped,
-  /// some of them ran to the iteration limit.
+  /// bounds mu by mu_max_fact (1e3) times the start's average complementarity. The closed loop
+  /// caps it at mu_init: at the start of a lane change the primal start otherwise raised mu and
+  /// crawled with a heavily regularised Hessian (docs/mpc.md, "The lane-change start"). The
+  /// primal-dual attempts are not capped: capped, some of them ran to the iteration limit.
   double primal_mu_max = std::numeric_limits<double>::infinity();
   /// Real-time mode (off by default): a deadline on every solve and the best usable iterate at it.
   MpcRealTimeOptions real_time;

@@ -68,8 +68,7 @@ struct MpcControllerOptions {
   /// At the step a lane change starts or is given up, start the solve from a guess that drives
   /// the new reference (MpcStart::kTrackReference) when its objective is below the shifted
   /// plan's, which still drives the old one. Off by default: over the lane-change family it
-  /// took some start steps from 54-80 Ipopt iterations to 14-28 and others from 20 to 50-60
-  /// (docs/mpc.md, "The lane-change start").
+  /// shortened some starts and lengthened others (docs/mpc.md, "The lane-change start").
   bool track_reference_at_reference_jump = false;
   /// The decision layer's rules (gap acceptance, abort, point of no return, corridor, car
   /// following: safelane/planning/lane_change_decision.hpp); in files, fields of this section.
