@@ -10,12 +10,14 @@
 //  - SocialEncoderDecoder: the EncoderDecoder with a neighbour context: one LSTM shared by the
 //    neighbour slots encodes each slot's history, the slots are pooled (kept apart side by side,
 //    or a masked mean), and the decoder takes [own encoding; pooled neighbours] (below).
+// Both trajectory networks decode with TrajectoryDecoder.
 // The trajectory networks output the normalised residual of each future position from the
 // constant-velocity extrapolation of the present state (x_1, y_1, x_2, y_2, ...).
 #include <cmath>
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "safelane/prediction/nn.hpp"
@@ -131,65 +133,43 @@ class NioNetwork {
   nn::Dense<T> hidden_, out_;
 };
 
+/// The trajectory networks' decoder: an LSTM fed the same context vector at every future step
+/// (nn::Lstm::ForwardConstantInput) and a linear layer mapping each step's hidden state to that
+/// step's 2-D position. EncoderDecoder and SocialEncoderDecoder differ only in the context.
 template <typename T>
-class EncoderDecoder {
+class TrajectoryDecoder {
  public:
-  EncoderDecoder(int features, int encoder_hidden, int decoder_hidden, int condition_size, int future_steps)
-      : condition_(condition_size), future_(future_steps),
-        encoder_(features, encoder_hidden, "encoder"),
-        decoder_(encoder_hidden + condition_size, decoder_hidden, "decoder"),
-        out_(decoder_hidden, 2, nn::Activation::kLinear, "output") {}
+  /// `prefix` names the parameters ("" or "social."): the model files store them by name.
+  TrajectoryDecoder(int context_size, int hidden, int future_steps, const std::string& prefix)
+      : future_(future_steps), lstm_(context_size, hidden, prefix + "decoder"),
+        out_(hidden, 2, nn::Activation::kLinear, prefix + "output") {}
   void Initialize(std::mt19937_64& rng) {
-    encoder_.Initialize(rng);
-    decoder_.Initialize(rng);
+    lstm_.Initialize(rng);
     out_.Initialize(rng);
   }
-  int condition_size() const { return condition_; }
+  int context_size() const { return lstm_.input_size(); }
 
   struct Cache {
-    typename nn::Lstm<T>::Cache enc, dec;
+    typename nn::Lstm<T>::Cache lstm;
     typename nn::Dense<T>::Cache out;
   };
-  /// Forward pass; returns 2 future x B.
-  nn::Matrix<T> Forward(const Batch<T>& b, Cache& k) const {
-    const Eigen::Index B = b.size();
-    const nn::Matrix<T> none;
-    encoder_.Forward(b.history, none, none, k.enc);
-    nn::Matrix<T> ctx(encoder_.hidden_size() + condition_, B);
-    ctx.topRows(encoder_.hidden_size()) = k.enc.h.back();
-    if (condition_ > 0) {
-      if (b.condition.rows() != condition_ || b.condition.cols() != B) throw std::invalid_argument("decoder condition has the wrong shape");
-      ctx.bottomRows(condition_) = b.condition;
-    }
-    decoder_.ForwardConstantInput(ctx, future_, k.dec);
-    const int Hd = decoder_.hidden_size();
-    nn::Matrix<T> hs(Hd, future_ * B);  // all decoder states side by side: one output product
-    for (int t = 0; t < future_; ++t) hs.middleCols(t * B, B) = k.dec.h[t + 1];
+  /// The future positions (2 future x B: x_1, y_1, x_2, ...) for a context of context_size x B.
+  nn::Matrix<T> Forward(const nn::Matrix<T>& context, Cache& k) const {
+    const Eigen::Index B = context.cols();
+    lstm_.ForwardConstantInput(context, future_, k.lstm);
+    nn::Matrix<T> hs(lstm_.hidden_size(), future_ * B);  // all decoder states side by side: one output product
+    for (int t = 0; t < future_; ++t) hs.middleCols(t * B, B) = k.lstm.h[t + 1];
     out_.Forward(hs, k.out);
-    nn::Matrix<T> y(2 * future_, B);
-    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = k.out.y.middleCols(t * B, B);
-    return y;
+    return Interleave(k.out.y, B);
   }
-  /// The same as Forward, through the layers' inference path (nn::Lstm::Infer): the encoder's
-  /// input products of all steps in one, the decoder's constant input multiplied once.
-  nn::Matrix<T> Predict(const Batch<T>& b) const {
-    const Eigen::Index B = b.size();
-    const int He = encoder_.hidden_size(), steps = static_cast<int>(b.history.size());
-    const nn::Matrix<T> enc = encoder_.Infer(StackSteps(b.history), steps, false);
-    nn::Matrix<T> ctx(He + condition_, B);
-    ctx.topRows(He) = enc.rightCols(B);
-    if (condition_ > 0) {
-      if (b.condition.rows() != condition_ || b.condition.cols() != B) throw std::invalid_argument("decoder condition has the wrong shape");
-      ctx.bottomRows(condition_) = b.condition;
-    }
+  /// The same as Forward, through the layers' inference path (the constant input multiplied once).
+  nn::Matrix<T> Predict(const nn::Matrix<T>& context) const {
     nn::Matrix<T> z;
-    out_.Forward(decoder_.Infer(ctx, future_, true), z);
-    nn::Matrix<T> y(2 * future_, B);
-    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = z.middleCols(t * B, B);
-    return y;
+    out_.Forward(lstm_.Infer(context, future_, true), z);
+    return Interleave(z, context.cols());
   }
-  /// Back-propagates dL/dy (2 future x B); returns dL/dcondition when requested.
-  void Backward(const Cache& k, const nn::Matrix<T>& dy, nn::Matrix<T>* dcondition = nullptr) {
+  /// Back-propagates dL/dy (2 future x B); returns dL/dcontext (summed over the steps).
+  nn::Matrix<T> Backward(const Cache& k, const nn::Matrix<T>& dy) {
     const Eigen::Index B = dy.cols();
     nn::Matrix<T> dout(2, future_ * B);
     for (int t = 0; t < future_; ++t) dout.middleCols(t * B, B) = dy.middleRows(2 * t, 2);
@@ -197,8 +177,59 @@ class EncoderDecoder {
     std::vector<nn::Matrix<T>> dh(future_);
     for (int t = 0; t < future_; ++t) dh[t] = dhs.middleCols(t * B, B);
     std::vector<nn::Matrix<T>> dinputs;
-    decoder_.Backward(k.dec, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
-    const nn::Matrix<T>& dctx = dinputs[0];  // summed over the decoder's steps (constant input)
+    lstm_.Backward(k.lstm, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
+    return dinputs[0];
+  }
+  void AppendParameters(nn::ParameterList<T>& p) {
+    for (auto* q : lstm_.Parameters()) p.push_back(q);
+    for (auto* q : out_.Parameters()) p.push_back(q);
+  }
+
+ private:
+  // The output layer's steps side by side (2 x future B) as one column per sample.
+  nn::Matrix<T> Interleave(const nn::Matrix<T>& z, Eigen::Index B) const {
+    nn::Matrix<T> y(2 * future_, B);
+    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = z.middleCols(t * B, B);
+    return y;
+  }
+
+  int future_;
+  nn::Lstm<T> lstm_;
+  nn::Dense<T> out_;
+};
+
+template <typename T>
+class EncoderDecoder {
+ public:
+  EncoderDecoder(int features, int encoder_hidden, int decoder_hidden, int condition_size, int future_steps)
+      : condition_(condition_size), encoder_(features, encoder_hidden, "encoder"),
+        decoder_(encoder_hidden + condition_size, decoder_hidden, future_steps, "") {}
+  void Initialize(std::mt19937_64& rng) {
+    encoder_.Initialize(rng);
+    decoder_.Initialize(rng);
+  }
+  int condition_size() const { return condition_; }
+
+  struct Cache {
+    typename nn::Lstm<T>::Cache enc;
+    typename TrajectoryDecoder<T>::Cache dec;
+  };
+  /// Forward pass; returns 2 future x B.
+  nn::Matrix<T> Forward(const Batch<T>& b, Cache& k) const {
+    const nn::Matrix<T> none;
+    encoder_.Forward(b.history, none, none, k.enc);
+    return decoder_.Forward(Context(k.enc.h.back(), b), k.dec);
+  }
+  /// The same as Forward, through the layers' inference path (nn::Lstm::Infer): the encoder's
+  /// input products of all steps in one, the decoder's constant input multiplied once.
+  nn::Matrix<T> Predict(const Batch<T>& b) const {
+    const int steps = static_cast<int>(b.history.size());
+    const nn::Matrix<T> enc = encoder_.Infer(StackSteps(b.history), steps, false);
+    return decoder_.Predict(Context(enc.rightCols(b.size()), b));
+  }
+  /// Back-propagates dL/dy (2 future x B); returns dL/dcondition when requested.
+  void Backward(const Cache& k, const nn::Matrix<T>& dy, nn::Matrix<T>* dcondition = nullptr) {
+    const nn::Matrix<T> dctx = decoder_.Backward(k.dec, dy);
     const int He = encoder_.hidden_size();
     std::vector<nn::Matrix<T>> denc(k.enc.steps());
     denc.back() = dctx.topRows(He);
@@ -207,17 +238,28 @@ class EncoderDecoder {
   }
   double LossAndGradient(const Batch<T>& b) { return RegressionLossAndGradient(*this, b); }
   nn::ParameterList<T> Parameters() {
-    nn::ParameterList<T> p;
-    for (auto* q : encoder_.Parameters()) p.push_back(q);
-    for (auto* q : decoder_.Parameters()) p.push_back(q);
-    for (auto* q : out_.Parameters()) p.push_back(q);
+    nn::ParameterList<T> p = encoder_.Parameters();
+    decoder_.AppendParameters(p);
     return p;
   }
 
  private:
-  int condition_, future_;
-  nn::Lstm<T> encoder_, decoder_;
-  nn::Dense<T> out_;
+  // [own encoding; condition] for the decoder.
+  template <typename A>
+  nn::Matrix<T> Context(const A& h_own, const Batch<T>& b) const {
+    const Eigen::Index B = b.size();
+    nn::Matrix<T> ctx(encoder_.hidden_size() + condition_, B);
+    ctx.topRows(encoder_.hidden_size()) = h_own;
+    if (condition_ > 0) {
+      if (b.condition.rows() != condition_ || b.condition.cols() != B) throw std::invalid_argument("decoder condition has the wrong shape");
+      ctx.bottomRows(condition_) = b.condition;
+    }
+    return ctx;
+  }
+
+  int condition_;
+  nn::Lstm<T> encoder_;
+  TrajectoryDecoder<T> decoder_;
 };
 
 /// How the social model pools its slots' encodings e_s (masked: m_s, the slot's presence at the
@@ -242,26 +284,24 @@ class SocialEncoderDecoder {
  public:
   SocialEncoderDecoder(int features, int slot_features, int slots, int encoder_hidden, int neighbour_hidden,
                        int decoder_hidden, int future_steps, NeighbourPooling pooling = NeighbourPooling::kConcat)
-      : slot_features_(slot_features), slots_(slots), future_(future_steps), pooling_(pooling),
+      : slot_features_(slot_features), slots_(slots), pooling_(pooling),
         encoder_(features, encoder_hidden, "social.encoder"),
         neighbour_(slot_features, neighbour_hidden, "social.neighbour"),
         decoder_(encoder_hidden + neighbour_hidden * (pooling == NeighbourPooling::kConcat ? slots : 1), decoder_hidden,
-                 "social.decoder"),
-        out_(decoder_hidden, 2, nn::Activation::kLinear, "social.output") {
+                 future_steps, "social.") {
     if (slots < 1 || slot_features < 2) throw std::invalid_argument("social network: at least one slot of presence and one feature");
   }
   void Initialize(std::mt19937_64& rng) {
     encoder_.Initialize(rng);
     neighbour_.Initialize(rng);
     decoder_.Initialize(rng);
-    out_.Initialize(rng);
   }
   int slots() const { return slots_; }
   NeighbourPooling pooling() const { return pooling_; }
 
   struct Cache {
-    typename nn::Lstm<T>::Cache enc, nb, dec;
-    typename nn::Dense<T>::Cache out;
+    typename nn::Lstm<T>::Cache enc, nb;
+    typename TrajectoryDecoder<T>::Cache dec;
     nn::Matrix<T> weights;  ///< pooling weights, slots x B
   };
 
@@ -271,14 +311,7 @@ class SocialEncoderDecoder {
     encoder_.Forward(b.history, none, none, k.enc);
     neighbour_.Forward(MaskedSlotInputs(b), none, none, k.nb);
     k.weights = PoolingWeights(b);
-    decoder_.ForwardConstantInput(Context(k.enc.h.back(), k.nb.h.back(), k.weights, B), future_, k.dec);
-    const int Hd = decoder_.hidden_size();
-    nn::Matrix<T> hs(Hd, future_ * B);
-    for (int t = 0; t < future_; ++t) hs.middleCols(t * B, B) = k.dec.h[t + 1];
-    out_.Forward(hs, k.out);
-    nn::Matrix<T> y(2 * future_, B);
-    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = k.out.y.middleCols(t * B, B);
-    return y;
+    return decoder_.Forward(Context(k.enc.h.back(), k.nb.h.back(), k.weights, B), k.dec);
   }
   /// The same as Forward through the layers' inference path (nn::Lstm::Infer).
   nn::Matrix<T> Predict(const Batch<T>& b) const {
@@ -287,23 +320,11 @@ class SocialEncoderDecoder {
     const nn::Matrix<T> enc = encoder_.Infer(StackSteps(b.history), steps, false);
     const std::vector<nn::Matrix<T>> xs = MaskedSlotInputs(b);
     const nn::Matrix<T> nb = neighbour_.Infer(StackSteps(xs), static_cast<int>(xs.size()), false);
-    const nn::Matrix<T> ctx = Context(enc.rightCols(B), nb.rightCols(slots_ * B), PoolingWeights(b), B);
-    nn::Matrix<T> z;
-    out_.Forward(decoder_.Infer(ctx, future_, true), z);
-    nn::Matrix<T> y(2 * future_, B);
-    for (int t = 0; t < future_; ++t) y.middleRows(2 * t, 2) = z.middleCols(t * B, B);
-    return y;
+    return decoder_.Predict(Context(enc.rightCols(B), nb.rightCols(slots_ * B), PoolingWeights(b), B));
   }
   void Backward(const Cache& k, const nn::Matrix<T>& dy) {
     const Eigen::Index B = dy.cols();
-    nn::Matrix<T> dout(2, future_ * B);
-    for (int t = 0; t < future_; ++t) dout.middleCols(t * B, B) = dy.middleRows(2 * t, 2);
-    const nn::Matrix<T> dhs = out_.Backward(k.out, dout);
-    std::vector<nn::Matrix<T>> dh(future_);
-    for (int t = 0; t < future_; ++t) dh[t] = dhs.middleCols(t * B, B);
-    std::vector<nn::Matrix<T>> dinputs;
-    decoder_.Backward(k.dec, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
-    const nn::Matrix<T>& dctx = dinputs[0];
+    const nn::Matrix<T> dctx = decoder_.Backward(k.dec, dy);
     const int He = encoder_.hidden_size(), Hn = neighbour_.hidden_size();
     std::vector<nn::Matrix<T>> denc(k.enc.steps());
     denc.back() = dctx.topRows(He);
@@ -321,8 +342,7 @@ class SocialEncoderDecoder {
     nn::ParameterList<T> p;
     for (auto* q : encoder_.Parameters()) p.push_back(q);
     for (auto* q : neighbour_.Parameters()) p.push_back(q);
-    for (auto* q : decoder_.Parameters()) p.push_back(q);
-    for (auto* q : out_.Parameters()) p.push_back(q);
+    decoder_.AppendParameters(p);
     return p;
   }
 
@@ -355,7 +375,7 @@ class SocialEncoderDecoder {
   template <typename A, typename C>
   nn::Matrix<T> Context(const A& h_own, const C& h_slots, const nn::Matrix<T>& w, Eigen::Index B) const {
     const int He = encoder_.hidden_size(), Hn = neighbour_.hidden_size();
-    nn::Matrix<T> ctx(decoder_.input_size(), B);
+    nn::Matrix<T> ctx(decoder_.context_size(), B);
     ctx.topRows(He) = h_own;
     ctx.bottomRows(ctx.rows() - He).setZero();
     for (int s = 0; s < slots_; ++s)
@@ -363,10 +383,10 @@ class SocialEncoderDecoder {
     return ctx;
   }
 
-  int slot_features_, slots_, future_;
+  int slot_features_, slots_;
   NeighbourPooling pooling_;
-  nn::Lstm<T> encoder_, neighbour_, decoder_;
-  nn::Dense<T> out_;
+  nn::Lstm<T> encoder_, neighbour_;
+  TrajectoryDecoder<T> decoder_;
 };
 
 template <typename T>
