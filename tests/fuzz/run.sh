@@ -12,7 +12,7 @@ cxx="${FUZZ_CXX:-clang++-14}"   # Debian 12's clang-14 (scripts/install-deps.sh)
 targets=(ngsim_official ngsim_subset scenario model config)
 
 # -O1 with line tables only, as OSS-Fuzz builds its targets: enough for symbolised reports, and
-# the instrumented tree compiles in a fraction of the time of -O2 -g.
+# much faster to compile than -O2 -g (measured on the ASan build: docs/reliability.md).
 cmake -S . -B "$build" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
   -DSAFELANE_FUZZ=ON -DSAFELANE_SANITIZE=ON -DSAFELANE_BUILD_EXAMPLES=OFF -DSAFELANE_BUILD_BENCHMARKS=OFF >/dev/null

@@ -18,6 +18,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "safelane/prediction/nn.hpp"
@@ -178,7 +179,7 @@ class TrajectoryDecoder {
     for (int t = 0; t < future_; ++t) dh[t] = dhs.middleCols(t * B, B);
     std::vector<nn::Matrix<T>> dinputs;
     lstm_.Backward(k.lstm, dh, nn::Matrix<T>(), &dinputs, nullptr, nullptr);
-    return dinputs[0];
+    return std::move(dinputs[0]);  // the constant input's gradient, summed over the steps
   }
   void AppendParameters(nn::ParameterList<T>& p) {
     for (auto* q : lstm_.Parameters()) p.push_back(q);
