@@ -173,7 +173,7 @@ int RunTrain(TrainCliOptions o) {
 
 static const SubcommandRegistrar kTrain("train", [](CLI::App& app, Runner& run) {
   auto o = std::make_shared<TrainCliOptions>();
-  CLI::App* sub = app.add_subcommand("train", "Train a network motion predictor (lstm, nio, intention) on NGSIM data");
+  CLI::App* sub = app.add_subcommand("train", "Train a network: a motion predictor (lstm, nio, intention, social) or the lane-change planner (lc-planner), on NGSIM-format tracks");
   o->config = AddConfigOption(
       sub,
       [o](const ConfigFile& f) {

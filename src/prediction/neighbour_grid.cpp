@@ -43,9 +43,20 @@ void NeighbourFeatures(const HistorySample* target, int steps, const std::vector
     if (dx > 0.0 && dx <= options.ahead_m) slot = first;
     else if (dx <= 0.0 && dx >= -options.behind_m) slot = first + 1;
     else continue;
+    // The adjacent lanes' leaders keep the runner-up in their second-leader slot.
+    const int second = slot == static_cast<int>(NeighbourSlot::kLeftLeader)    ? static_cast<int>(NeighbourSlot::kLeftSecondLeader)
+                       : slot == static_cast<int>(NeighbourSlot::kRightLeader) ? static_cast<int>(NeighbourSlot::kRightSecondLeader)
+                                                                               : -1;
     if (std::abs(dx) < distance[slot]) {
+      if (second >= 0) {
+        distance[second] = distance[slot];
+        chosen[second] = chosen[slot];
+      }
       distance[slot] = std::abs(dx);
       chosen[slot] = static_cast<int>(c);
+    } else if (second >= 0 && std::abs(dx) < distance[second]) {
+      distance[second] = std::abs(dx);
+      chosen[second] = static_cast<int>(c);
     }
   }
   for (int s = 0; s < kNeighbourSlots; ++s) {
@@ -63,6 +74,7 @@ void NeighbourFeatures(const HistorySample* target, int steps, const std::vector
       f[3] = static_cast<float>(o.state.speed_mps - p.speed_mps);
       f[4] = static_cast<float>(o.state.speed_mps * std::sin(o.state.heading_rad));
       f[5] = static_cast<float>(o.state.y_m - own_centre_y);
+      f[6] = static_cast<float>(o.state.accel_mps2);
     }
   }
 }

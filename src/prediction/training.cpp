@@ -86,7 +86,7 @@ void AppendMirrorImages(WindowTensors& t, int F) {
   }
   if (t.neighbours.size()) {
     constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
-    const std::array<int, S> mirror = {0, 1, 4, 5, 2, 3};  // left leader/follower <-> right leader/follower
+    const std::array<int, S> mirror = {0, 1, 4, 5, 2, 3, 7, 6};  // left <-> right slots (NeighbourSlot)
     const Eigen::MatrixXf original = t.neighbours;
     t.neighbours.conservativeResize(Eigen::NoChange, 2 * n);
     for (Eigen::Index k = 0; k < H; ++k)

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "safelane/prediction/dataset.hpp"
+#include "safelane/prediction/neighbour_grid.hpp"
 #include "safelane/prediction/training.hpp"
 
 using namespace safelane;
@@ -222,4 +223,34 @@ TEST_CASE("Mirror augmentation negates the lateral features and swaps left and r
   CHECK(t.labels[n + 1] == static_cast<int>(Manoeuvre::kRight));
   CHECK(t.labels[n + 2] == static_cast<int>(Manoeuvre::kLeft));
   CHECK_THROWS_AS(AppendMirrorImages(t, kFeatureCount - 1), std::invalid_argument);
+}
+
+TEST_CASE("Mirror augmentation swaps the left and right neighbour slots and negates their lateral features", "[unit][prediction]") {
+  constexpr int S = kNeighbourSlots, G = kNeighbourFeatureCount;
+  WindowTensors t;
+  const int H = 2, n = 2;
+  t.history.setZero(H * kFeatureCount, n);
+  t.residual.setZero(2, n);
+  t.labels = {static_cast<int>(Manoeuvre::kKeep), static_cast<int>(Manoeuvre::kKeep)};
+  t.neighbours.resize(H * S * G, n);
+  for (Eigen::Index i = 0; i < t.neighbours.size(); ++i) t.neighbours.data()[i] = 0.5f * static_cast<float>(i + 1);
+  const WindowTensors original = t;
+  AppendMirrorImages(t, kFeatureCount);
+  REQUIRE(t.neighbours.cols() == 2 * n);
+  CHECK(t.neighbours.leftCols(n) == original.neighbours);
+  using Slot = NeighbourSlot;
+  const std::vector<std::pair<Slot, Slot>> image = {
+      {Slot::kLeader, Slot::kLeader},           {Slot::kFollower, Slot::kFollower},
+      {Slot::kLeftLeader, Slot::kRightLeader},  {Slot::kLeftFollower, Slot::kRightFollower},
+      {Slot::kRightLeader, Slot::kLeftLeader},  {Slot::kRightFollower, Slot::kLeftFollower},
+      {Slot::kLeftSecondLeader, Slot::kRightSecondLeader}, {Slot::kRightSecondLeader, Slot::kLeftSecondLeader}};
+  REQUIRE(image.size() == static_cast<std::size_t>(S));
+  const std::set<std::string> lateral = {"rel_y_m", "lateral_speed_mps", "lane_offset_m"};
+  for (int k = 0; k < H; ++k)
+    for (const auto& [from, to] : image)
+      for (int g = 0; g < G; ++g) {
+        const float sign = lateral.count(NeighbourFeatureNames()[g]) ? -1.0f : 1.0f;
+        const int r_from = (k * S + static_cast<int>(from)) * G + g, r_to = (k * S + static_cast<int>(to)) * G + g;
+        for (int j = 0; j < n; ++j) CHECK(t.neighbours(r_to, n + j) == sign * original.neighbours(r_from, j));
+      }
 }

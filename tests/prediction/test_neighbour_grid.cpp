@@ -78,6 +78,8 @@ TEST_CASE("Neighbour slots: the nearest leader and follower per lane, their hist
   CHECK(SlotEmpty(f, NeighbourSlot::kLeftLeader));
   CHECK(SlotEmpty(f, NeighbourSlot::kRightLeader));
   CHECK(SlotEmpty(f, NeighbourSlot::kRightFollower));
+  CHECK(SlotEmpty(f, NeighbourSlot::kLeftSecondLeader));  // the own lane's second car (3) has no slot
+  CHECK(SlotEmpty(f, NeighbourSlot::kRightSecondLeader));
   // A longer range takes vehicle 5 as the right leader.
   NeighbourGridOptions wide;
   wide.ahead_m = 200.0;
@@ -113,7 +115,7 @@ TEST_CASE("Neighbour slots: the ego is a neighbour, the road edge has no lane be
   // The same vehicle at the other side of the target in lane 3 would be two lanes away: none.
   scene.agents[1] = Straight(2, 105.0, 3.5, 20.0);
   f = SlotsOf(scene, 0);
-  for (int s : {0, 1, 3, 4, 5}) CHECK(SlotEmpty(f, static_cast<NeighbourSlot>(s)));
+  for (int s : {0, 1, 3, 4, 5, 6, 7}) CHECK(SlotEmpty(f, static_cast<NeighbourSlot>(s)));
 }
 
 
@@ -147,4 +149,41 @@ TEST_CASE("Neighbour slots: a neighbour drifting toward the target's lane has it
   const std::vector<float> g = SlotsOf(scene, 0);
   CHECK(At(g, 15, NeighbourSlot::kLeftLeader, 4) == 0.0f);
   CHECK(At(g, 15, NeighbourSlot::kLeftLeader, 5) == Approx(3.5).margin(kExact));
+}
+
+TEST_CASE("Neighbour slots: the second-nearest car ahead in an adjacent lane, whatever the order of the candidates", "[unit][prediction]") {
+  PredictionScene scene;
+  scene.highway = ThreeLanes();
+  scene.agents.push_back(Straight(1, 100.0, 0.0, 20.0));   // the target, lane 2
+  scene.agents.push_back(Straight(2, 160.0, 3.5, 21.0));   // left lane, 60 m ahead: the second leader
+  scene.agents.push_back(Straight(3, 190.0, 3.5, 22.0));   // left lane, 90 m ahead: third, in no slot
+  scene.agents.push_back(Straight(4, 130.0, 3.5, 19.0));   // left lane, 30 m ahead: the leader
+  scene.agents.push_back(Straight(5, 250.0, -3.5, 20.0));  // right lane, 150 m ahead: beyond 100 m
+  scene.agents.push_back(Straight(6, 140.0, -3.5, 20.0));  // right lane, 40 m ahead: the right leader
+  const auto check = [](const std::vector<float>& f) {
+    CHECK(At(f, 15, NeighbourSlot::kLeftLeader, 1) == Approx(30.0).margin(kExact));
+    CHECK(At(f, 15, NeighbourSlot::kLeftSecondLeader, 0) == 1.0f);
+    CHECK(At(f, 15, NeighbourSlot::kLeftSecondLeader, 1) == Approx(60.0).margin(kExact));
+    CHECK(At(f, 15, NeighbourSlot::kLeftSecondLeader, 3) == Approx(1.0).margin(kExact));
+    CHECK(At(f, 15, NeighbourSlot::kRightLeader, 1) == Approx(40.0).margin(kExact));
+    CHECK(SlotEmpty(f, NeighbourSlot::kRightSecondLeader));  // the only other right car is out of range
+    CHECK(SlotEmpty(f, NeighbourSlot::kLeader));
+  };
+  check(SlotsOf(scene, 0));
+  std::swap(scene.agents[1], scene.agents[3]);  // the nearer car first
+  check(SlotsOf(scene, 0));
+  std::swap(scene.agents[2], scene.agents[3]);  // the farthest before the second
+  check(SlotsOf(scene, 0));
+}
+
+TEST_CASE("Neighbour slots: a neighbour's own acceleration", "[unit][prediction]") {
+  PredictionScene scene;
+  scene.highway = ThreeLanes();
+  scene.agents.push_back(Straight(1, 100.0, 0.0, 20.0));  // the target, lane 2
+  AgentHistory right = Straight(2, 120.0, -3.5, 18.0);    // the right leader, braking at 1.5 m/s^2
+  for (std::size_t k = 0; k < right.samples.size(); ++k) right.samples[k].state.accel_mps2 = -1.5;
+  scene.agents.push_back(right);
+  const std::vector<float> f = SlotsOf(scene, 0);
+  for (int k = 0; k < 16; ++k) CHECK(At(f, k, NeighbourSlot::kRightLeader, 6) == Approx(-1.5).margin(kExact));
+  CHECK(At(f, 15, NeighbourSlot::kLeader, 6) == 0.0f);  // an empty slot's acceleration is masked
 }

@@ -275,7 +275,7 @@ enum class NeighbourPooling { kConcat, kMean };
 /// slots' last hidden states (NeighbourPooling) with weights that are zero for a slot empty at
 /// the present, so a scene without neighbours pools to exactly zero and an empty slot
 /// contributes nothing whatever its other features hold. Project choice over attention: at most
-/// six slots of a fixed meaning and little data in which several neighbours compete. The
+/// eight slots of a fixed meaning and little data in which several neighbours compete. The
 /// concatenation keeps the slots apart (a cut-in comes from an adjacent lane's leader, and the
 /// mean blurs it with the other slots: docs/prediction.md); the mean needs no more decoder
 /// weights than one slot. The decoder (an LSTM with the same input at every step) and the

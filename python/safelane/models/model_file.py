@@ -19,9 +19,11 @@ FNV_OFFSET = 1469598103934665603  # the project's offset basis (one digit short 
 FNV_PRIME = 1099511628211
 KINDS = ("nio", "lstm", "intention", "social")
 # The social model's neighbour slots (include/safelane/prediction/neighbour_grid.hpp).
-NEIGHBOUR_SLOT_NAMES = ("leader", "follower", "left_leader", "left_follower", "right_leader", "right_follower")
+NEIGHBOUR_SLOT_NAMES = ("leader", "follower", "left_leader", "left_follower", "right_leader", "right_follower",
+                        "left_second_leader", "right_second_leader")
 NEIGHBOUR_SLOTS = len(NEIGHBOUR_SLOT_NAMES)
-NEIGHBOUR_FEATURE_NAMES = ("present", "rel_x_m", "rel_y_m", "rel_speed_mps", "lateral_speed_mps", "lane_offset_m")
+NEIGHBOUR_FEATURE_NAMES = ("present", "rel_x_m", "rel_y_m", "rel_speed_mps", "lateral_speed_mps", "lane_offset_m",
+                           "accel_mps2")
 NEIGHBOUR_FEATURES = len(NEIGHBOUR_FEATURE_NAMES)
 NEIGHBOUR_POOLINGS = ("concat", "mean")  # the slots' encodings side by side, or their masked mean
 # The learned lane-change planner's kind (include/safelane/planning/lstm_lane_change_planner.hpp):
