@@ -79,8 +79,8 @@ inline const std::array<const char*, kNeighbourFeatureCount>& NeighbourFeatureNa
 /// Which features change sign in the mirror image y -> -y (AppendMirrorImages).
 constexpr std::array<bool, kNeighbourFeatureCount> kNeighbourFeatureMirrored = {false, false, true, false, true, true, false};
 /// The fixed scales dividing the features for the network input (presence unscaled): 50 m,
-/// a lane width of 3.5 m, 5 m/s, 1 m/s (a lane change's lateral speed), 3.5 m; masked entries
-/// stay zero.
+/// a lane width of 3.5 m, 5 m/s, 1 m/s (a lane change's lateral speed), 3.5 m, 2 m/s^2 (IDM's
+/// comfortable deceleration, Treiber et al. 2000: 1.67 m/s^2); masked entries stay zero.
 constexpr std::array<double, kNeighbourFeatureCount> kNeighbourInputScale = {1.0, 50.0, 3.5, 5.0, 1.0, 3.5, 2.0};
 
 struct NeighbourGridOptions {
