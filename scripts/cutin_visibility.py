@@ -15,7 +15,11 @@ otherwise out of range, not in an adjacent lane or already in V's lane (docs/pre
     /usr/bin/python3 scripts/cutin_visibility.py data/sim [--lane-width 3.66]
 
 Lanes are numbered from local_x as the data set's README states (lane k between (k - 1) and k
-lane widths); positions are the front centres of the format, as the slots' dx.
+lane widths); positions are the front centres of the format, as the slots' dx. This is an
+approximation of the C++ definitions, not a replacement: the presents are every 0.2 s before
+each crossing rather than the windows' own grid, and a vehicle off the road counts in the
+nearest lane (`InteractingWindow` in evaluation.hpp and `NeighbourFeatures` in
+neighbour_grid.hpp are the definitions the model and `evaluate` use).
 """
 import argparse
 import collections

@@ -25,8 +25,7 @@
 // in a few numbers per step, and the slots a lane-change decision looks at (MOBIL: the leaders
 // and followers of the own and the target lane) are among them. The second leaders are there
 // because a car that cuts in ahead of the target is often not the nearest one ahead in its lane
-// (in the simulated data set's cut-ins, the nearest in 37 % of the windows before the crossing,
-// the second-nearest in 34 %: docs/prediction.md).
+// but the next one (docs/prediction.md, "Why the neighbours helped so little", has the counts).
 //
 // Features of a slot at each history step k (the slot's vehicle is chosen at the present and
 // followed back through its own history): presence (1/0), relative x, relative y and relative
